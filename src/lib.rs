@@ -7,5 +7,10 @@
 //! safety spectra, categories and windows. Each module implements one concept
 //! and says which seed section it follows.
 
+pub mod aircraft;
+pub mod dynamics;
+pub mod files;
+pub mod scenario;
+pub mod simulate;
 pub mod units;
 pub mod vars;

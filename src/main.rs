@@ -1,1 +1,174 @@
-fn main() {}
+//! The `recon` command line. Each subcommand reads plain files and writes
+//! plain files, so any stage can be rerun alone. Exit codes: 0 ok, 1 the run
+//! found a problem (e.g. the simulation diverged), 2 bad input or usage.
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use recon::aircraft::Aircraft;
+use recon::scenario::Case;
+use recon::simulate::{self, RunStatus};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+const EXIT_PROBLEM: u8 = 1;
+const EXIT_BAD_INPUT: u8 = 2;
+
+#[derive(Parser)]
+#[command(
+    name = "recon",
+    version,
+    about = "Reconstruct flight accidents from flight-recorder logs and explore their what-if neighborhood",
+    long_about = "recon flies a 6-DOF nonlinear model of an aircraft defined as data (cases/aircraft/*.toml), \
+driven by a case file (cases/<name>/case.toml) that gives the initial condition, wind, runway and the \
+scheduled controls. Quantities in files carry their unit (\"100 kt\", \"1500 ft\", \"-8 deg\").\n\n\
+Exit codes: 0 ok; 1 the run found a problem (e.g. the simulation diverged); 2 bad input or usage."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Fly a case as written and record the flight (CSV) and a summary (JSON).
+    ///
+    /// Writes <out>/flight.csv (one column per variable, header `name [unit]`) and
+    /// <out>/summary.json (status, real-time factor, initial trim, ranges of every variable).
+    Simulate {
+        /// The case file, e.g. cases/commuter-approach/case.toml
+        case: PathBuf,
+        /// Output folder (default: reports/<case name>/)
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override the case's duration, s
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Override the output rate, Hz
+        #[arg(long)]
+        rate: Option<f64>,
+    },
+    /// Validate case and aircraft files without running them.
+    ///
+    /// Each file is loaded and checked (units, ranges, tables, physical validity);
+    /// a case is also trimmed at its initial condition. Errors name the file, line, column and key.
+    Check {
+        /// Case files (case.toml) or aircraft files (cases/aircraft/*.toml)
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => ExitCode::from(code),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(EXIT_BAD_INPUT)
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<u8> {
+    match cli.command {
+        Command::Simulate {
+            case,
+            out,
+            duration,
+            rate,
+        } => simulate_cmd(&case, out, duration, rate),
+        Command::Check { files } => check_cmd(&files),
+    }
+}
+
+fn simulate_cmd(
+    path: &Path,
+    out: Option<PathBuf>,
+    duration: Option<f64>,
+    rate: Option<f64>,
+) -> anyhow::Result<u8> {
+    let mut case = Case::load(path)?;
+    if let Some(d) = duration {
+        anyhow::ensure!(d.is_finite() && d > 0.0, "--duration must be positive");
+        case.duration_s = d;
+    }
+    if let Some(r) = rate {
+        anyhow::ensure!(
+            r > 0.0 && r <= 1.0 / case.dt_s,
+            "--rate must be in (0, {}] Hz",
+            1.0 / case.dt_s
+        );
+        case.output_rate_hz = r;
+    }
+    let (flight, summary) = simulate::run(&case).with_context(|| format!("{}", path.display()))?;
+    let dir = out.unwrap_or_else(|| PathBuf::from("reports").join(&case.name));
+    simulate::write_outputs(&dir, &flight, &summary)
+        .with_context(|| format!("writing {}", dir.display()))?;
+    println!(
+        "{}: {:.1} s simulated in {:.3} s wall ({:.0}x real time), {} samples -> {}",
+        case.name,
+        summary.simulated_s,
+        summary.wall_time_s,
+        summary.real_time_factor,
+        flight.rows.len(),
+        dir.display()
+    );
+    match &summary.status {
+        RunStatus::Completed => Ok(0),
+        RunStatus::Diverged { reason, .. } => {
+            eprintln!("the run diverged: {reason}");
+            Ok(EXIT_PROBLEM)
+        }
+    }
+}
+
+fn check_cmd(files: &[PathBuf]) -> anyhow::Result<u8> {
+    let mut failed = 0;
+    for f in files {
+        match check_one(f) {
+            Ok(msg) => println!("ok  {}: {msg}", f.display()),
+            Err(e) => {
+                failed += 1;
+                eprintln!("bad {e:#}");
+            }
+        }
+    }
+    Ok(if failed == 0 { 0 } else { EXIT_BAD_INPUT })
+}
+
+fn check_one(path: &Path) -> anyhow::Result<String> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
+    let value: toml::Table = toml::from_str(&text).map_err(|e| {
+        let (l, c) = e
+            .span()
+            .map(|s| recon::files::line_col(&text, s.start))
+            .unwrap_or((0, 0));
+        anyhow::anyhow!("{}:{l}:{c}: {}", path.display(), e.message().trim())
+    })?;
+    if value.contains_key("aircraft") && !value.contains_key("case") {
+        let a = Aircraft::load(path)?;
+        return Ok(format!(
+            "aircraft '{}': {} engines, {} struts",
+            a.name,
+            a.engines.len(),
+            a.gear.len()
+        ));
+    }
+    let case = Case::load(path)?;
+    let model = simulate::model_of(&case);
+    let (_, _, init) =
+        simulate::initial_state(&case, &model).with_context(|| format!("{}", path.display()))?;
+    Ok(format!(
+        "case '{}' on '{}': initial {} (alpha {:.2} deg, elevator {:.2} deg, throttle {:?} %)",
+        case.name,
+        case.aircraft.name,
+        init.mode,
+        init.alpha_deg,
+        init.elevator_deg,
+        init.throttle_pct
+            .iter()
+            .map(|x| (x * 10.0).round() / 10.0)
+            .collect::<Vec<_>>()
+    ))
+}

@@ -1,0 +1,271 @@
+//! Aerodynamic coefficients as data (DESIGN.md, "Aerodynamics as data"):
+//! each of CL, CD, CY (wind axes) and Cl, Cm, Cn (body axes, about the
+//! aerodynamic reference point) is a sum of terms, each the product of a
+//! constant, some aerodynamic inputs and at most one 1–3-D table of inputs.
+//! This holds derivative build-ups (JSBSim style) and table databases alike,
+//! and the rain increments ΔCL, ΔCD, ΔCm of seed 001 ("RAIN-TYPE PROCESS") as
+//! terms of the input `rain`.
+//!
+//! Lift terms are evaluated first, so drag terms may use `cl` and `cl_squared`
+//! (induced drag).
+
+use super::table::{Table, TableDef};
+use super::{ControlLimits, build_table};
+use serde::Deserialize;
+
+macro_rules! aero_inputs {
+    ($( $variant:ident = $name:literal, $doc:literal; )*) => {
+        /// An input an aerodynamic term may multiply by or look up.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub enum AeroInput { $( #[doc = $doc] $variant ),* }
+
+        impl AeroInput {
+            pub const ALL: &'static [AeroInput] = &[ $( AeroInput::$variant ),* ];
+
+            pub fn name(self) -> &'static str {
+                match self { $( AeroInput::$variant => $name ),* }
+            }
+
+            pub fn from_name(name: &str) -> Option<AeroInput> {
+                match name { $( $name => Some(AeroInput::$variant), )* _ => None }
+            }
+        }
+    };
+}
+
+aero_inputs! {
+    Alpha = "alpha", "angle of attack, rad";
+    Beta = "beta", "sideslip angle, rad";
+    AbsBeta = "abs_beta", "|beta|, rad";
+    Mach = "mach", "Mach number";
+    Flap = "flap", "flap deflection, rad";
+    FlapNorm = "flap_norm", "flap deflection as a fraction of its maximum";
+    Gear = "gear", "gear position, 0 up … 1 down";
+    SpoilerNorm = "spoiler_norm", "ground-spoiler deflection as a fraction of its maximum";
+    AirbrakeNorm = "airbrake_norm", "airbrake deflection as a fraction of its maximum";
+    Elevator = "elevator", "elevator deflection, rad, trailing edge down +";
+    AbsElevator = "abs_elevator", "|elevator|, rad";
+    Aileron = "aileron", "left-aileron deflection, rad, trailing edge down + (rolls right)";
+    Rudder = "rudder", "rudder deflection, rad, trailing edge left + (yaws left)";
+    PHat = "p_hat", "non-dimensional roll rate p b / (2 V), air-relative";
+    QHat = "q_hat", "non-dimensional pitch rate q c / (2 V), air-relative";
+    RHat = "r_hat", "non-dimensional yaw rate r b / (2 V), air-relative";
+    AlphaDotHat = "alpha_dot_hat", "non-dimensional alpha rate (dα/dt) c / (2 V)";
+    HeightOverSpan = "h_over_b", "height of the aerodynamic reference point above the ground / span";
+    Phi = "phi", "bank angle, rad";
+    Rain = "rain", "rain intensity, m/s of liquid water (file unit mm/h)";
+    Cl = "cl", "total lift coefficient (drag terms only)";
+    ClSquared = "cl_squared", "square of the total lift coefficient (drag terms only)";
+}
+
+/// Number of aerodynamic inputs.
+pub const N_AERO_INPUTS: usize = AeroInput::ALL.len();
+
+/// The six coefficient axes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Axis {
+    Lift = 0,
+    Drag = 1,
+    Side = 2,
+    Roll = 3,
+    Pitch = 4,
+    Yaw = 5,
+}
+
+/// One term as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TermDef {
+    pub name: String,
+    /// Where the numbers come from (kept with the data, shown in reports).
+    #[serde(default)]
+    pub source: String,
+    #[serde(default)]
+    pub factors: Vec<String>,
+    #[serde(default = "one")]
+    pub value: f64,
+    #[serde(default)]
+    pub table: Option<TableDef>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// The aerodynamic section of an aircraft file.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AeroDef {
+    #[serde(default)]
+    pub lift: Vec<TermDef>,
+    #[serde(default)]
+    pub drag: Vec<TermDef>,
+    #[serde(default)]
+    pub side: Vec<TermDef>,
+    #[serde(default)]
+    pub roll: Vec<TermDef>,
+    #[serde(default)]
+    pub pitch: Vec<TermDef>,
+    #[serde(default)]
+    pub yaw: Vec<TermDef>,
+}
+
+/// A validated term: `value · Π inputs[factors] · table(inputs[args])`.
+#[derive(Debug, Clone)]
+pub struct Term {
+    pub name: String,
+    pub source: String,
+    pub value: f64,
+    pub factors: Vec<usize>,
+    pub table: Option<(Table, [usize; 3])>,
+}
+
+impl Term {
+    #[inline]
+    fn eval(&self, inputs: &[f64; N_AERO_INPUTS]) -> f64 {
+        let mut c = self.value;
+        for &f in &self.factors {
+            c *= inputs[f];
+        }
+        if let Some((table, args)) = &self.table {
+            c *= table.eval(&[inputs[args[0]], inputs[args[1]], inputs[args[2]]]);
+        }
+        c
+    }
+
+    fn uses(&self, input: AeroInput) -> bool {
+        let i = input as usize;
+        self.factors.contains(&i)
+            || self
+                .table
+                .as_ref()
+                .is_some_and(|(t, a)| a[..t.arity()].contains(&i))
+    }
+}
+
+/// The aerodynamic model: terms per axis.
+#[derive(Debug, Clone)]
+pub struct AeroModel {
+    pub axes: [Vec<Term>; 6],
+    /// Maximum deflections used to normalise flap, spoiler and airbrake inputs, rad.
+    pub flap_max_rad: f64,
+    pub spoiler_max_rad: f64,
+    pub airbrake_max_rad: f64,
+    /// Whether any force term depends on dα/dt (then forces are evaluated twice).
+    pub forces_use_alpha_dot: bool,
+}
+
+/// Coefficients of one evaluation: [CL, CD, CY, Cl, Cm, Cn].
+pub type Coefficients = [f64; 6];
+
+impl AeroModel {
+    pub fn from_def(
+        def: &AeroDef,
+        controls: &ControlLimits,
+    ) -> Result<AeroModel, (String, String)> {
+        let lists = [
+            ("lift", &def.lift),
+            ("drag", &def.drag),
+            ("side", &def.side),
+            ("roll", &def.roll),
+            ("pitch", &def.pitch),
+            ("yaw", &def.yaw),
+        ];
+        let mut axes: [Vec<Term>; 6] = Default::default();
+        for (axis, (label, terms)) in lists.iter().enumerate() {
+            for (k, t) in terms.iter().enumerate() {
+                let key = format!("aerodynamics.{label}[{k}]");
+                let input = |name: &str, what: &str| -> Result<usize, (String, String)> {
+                    let inp = AeroInput::from_name(name).ok_or_else(|| {
+                        (
+                            format!("{key}.{what}"),
+                            format!(
+                                "unknown aerodynamic input '{name}' in term '{}' (expected one of: {})",
+                                t.name,
+                                AeroInput::ALL.iter().map(|a| a.name()).collect::<Vec<_>>().join(", ")
+                            ),
+                        )
+                    })?;
+                    if matches!(inp, AeroInput::Cl | AeroInput::ClSquared) && *label == "lift" {
+                        return Err((
+                            format!("{key}.{what}"),
+                            format!(
+                                "lift term '{}' cannot depend on the lift coefficient itself",
+                                t.name
+                            ),
+                        ));
+                    }
+                    Ok(inp as usize)
+                };
+                let factors = t
+                    .factors
+                    .iter()
+                    .map(|f| input(f, "factors"))
+                    .collect::<Result<Vec<_>, _>>()?;
+                let table = match &t.table {
+                    None => None,
+                    Some(td) => {
+                        let mut args = [0usize; 3];
+                        for (j, a) in td.args.iter().enumerate().take(3) {
+                            args[j] = input(a, "table.args")?;
+                        }
+                        Some((build_table(&format!("{key}.table"), td)?, args))
+                    }
+                };
+                if !t.value.is_finite() {
+                    return Err((format!("{key}.value"), "value must be finite".into()));
+                }
+                axes[axis].push(Term {
+                    name: t.name.clone(),
+                    source: t.source.clone(),
+                    value: t.value,
+                    factors,
+                    table,
+                });
+            }
+        }
+        let forces_use_alpha_dot = axes[..3]
+            .iter()
+            .flatten()
+            .any(|t| t.uses(AeroInput::AlphaDotHat));
+        Ok(AeroModel {
+            axes,
+            flap_max_rad: controls.flap.max.max(f64::EPSILON),
+            spoiler_max_rad: controls.spoiler.max.max(f64::EPSILON),
+            airbrake_max_rad: controls.airbrake.max.max(f64::EPSILON),
+            forces_use_alpha_dot,
+        })
+    }
+
+    /// Sum of one axis's terms.
+    #[inline]
+    pub fn axis(&self, axis: Axis, inputs: &[f64; N_AERO_INPUTS]) -> f64 {
+        self.axes[axis as usize]
+            .iter()
+            .map(|t| t.eval(inputs))
+            .sum()
+    }
+
+    /// CL, CD, CY; sets `cl` and `cl_squared` in `inputs` after the lift terms.
+    #[inline]
+    pub fn forces(&self, inputs: &mut [f64; N_AERO_INPUTS]) -> [f64; 3] {
+        let cl = self.axis(Axis::Lift, inputs);
+        inputs[AeroInput::Cl as usize] = cl;
+        inputs[AeroInput::ClSquared as usize] = cl * cl;
+        [
+            cl,
+            self.axis(Axis::Drag, inputs),
+            self.axis(Axis::Side, inputs),
+        ]
+    }
+
+    /// Cl, Cm, Cn about the aerodynamic reference point.
+    #[inline]
+    pub fn moments(&self, inputs: &[f64; N_AERO_INPUTS]) -> [f64; 3] {
+        [
+            self.axis(Axis::Roll, inputs),
+            self.axis(Axis::Pitch, inputs),
+            self.axis(Axis::Yaw, inputs),
+        ]
+    }
+}

@@ -1,0 +1,212 @@
+//! Fixed-step fourth-order Runge–Kutta propagation (100 Hz by default) with
+//! the control actuators and the divergence guard.
+//!
+//! Control positions move toward their commands at each control's fastest
+//! standard rate (seed 000 Table 4 "fast"; slower rates are the business of
+//! the procedures that issue the commands) and are held through a step.
+//! A step allocates nothing. A run that produces a non-finite state or leaves
+//! the vocabulary's limits stops with a [`Divergence`] naming the variable,
+//! its value and the time; it never panics.
+
+use super::model::{Controls, Model, N_STATE, Outputs, StateVec, ix};
+use crate::aircraft::{ControlLimit, ControlLimits, MAX_ENGINES};
+use crate::vars::Var;
+
+/// Default integration step, s (100 Hz).
+pub const DEFAULT_DT_S: f64 = 0.01;
+
+/// Why a run stopped early.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Divergence {
+    #[error("state became non-finite at t = {time_s:.3} s (state index {index})")]
+    NonFinite { time_s: f64, index: usize },
+    #[error(
+        "{var} = {value:.4} {unit} is outside the vocabulary's limits [{min}, {max}] at t = {time_s:.3} s"
+    )]
+    OutOfLimits {
+        time_s: f64,
+        var: &'static str,
+        value: f64,
+        unit: &'static str,
+        min: f64,
+        max: f64,
+    },
+}
+
+/// Guarded variables and the factor on their vocabulary range that counts as divergence.
+const GUARDED: [(Var, f64); 5] = [
+    (Var::U, 2.0),
+    (Var::P, 2.0),
+    (Var::Q, 2.0),
+    (Var::R, 2.0),
+    (Var::HeightAgl, 1.0),
+];
+
+/// One simulation run: model, time, state and actual control positions.
+#[derive(Debug, Clone)]
+pub struct Simulation<'m> {
+    pub model: &'m Model,
+    pub time_s: f64,
+    pub dt_s: f64,
+    pub state: StateVec,
+    /// Actual control positions (after the actuators).
+    pub controls: Controls,
+    steps: u64,
+}
+
+#[inline]
+fn move_toward(current: f64, target: f64, limit: &ControlLimit, dt: f64) -> f64 {
+    let target = limit.clamp(target);
+    let max_step = limit.rates[3] * dt;
+    current + (target - current).clamp(-max_step, max_step)
+}
+
+/// Applies the actuators' rate and position limits to a command.
+pub fn actuate(
+    current: &Controls,
+    command: &Controls,
+    limits: &ControlLimits,
+    dt: f64,
+) -> Controls {
+    let mut next = *command;
+    next.elevator = move_toward(current.elevator, command.elevator, &limits.elevator, dt);
+    next.aileron = move_toward(current.aileron, command.aileron, &limits.aileron, dt);
+    next.rudder = move_toward(current.rudder, command.rudder, &limits.rudder, dt);
+    next.flap = move_toward(current.flap, command.flap, &limits.flap, dt);
+    next.gear = move_toward(current.gear, command.gear, &limits.gear, dt);
+    next.spoiler = move_toward(current.spoiler, command.spoiler, &limits.spoiler, dt);
+    next.airbrake = move_toward(current.airbrake, command.airbrake, &limits.airbrake, dt);
+    next.brake_left = move_toward(current.brake_left, command.brake_left, &limits.brake, dt);
+    next.brake_right = move_toward(current.brake_right, command.brake_right, &limits.brake, dt);
+    next.steering = move_toward(current.steering, command.steering, &limits.steering, dt);
+    for k in 0..MAX_ENGINES {
+        next.throttle[k] = move_toward(
+            current.throttle[k],
+            command.throttle[k],
+            &limits.throttle,
+            dt,
+        );
+    }
+    next
+}
+
+/// Clamps a command to the control limits without rate limiting (initial conditions).
+pub fn clamp_controls(c: &Controls, limits: &ControlLimits) -> Controls {
+    let mut n = *c;
+    n.elevator = limits.elevator.clamp(c.elevator);
+    n.aileron = limits.aileron.clamp(c.aileron);
+    n.rudder = limits.rudder.clamp(c.rudder);
+    n.flap = limits.flap.clamp(c.flap);
+    n.gear = limits.gear.clamp(c.gear);
+    n.spoiler = limits.spoiler.clamp(c.spoiler);
+    n.airbrake = limits.airbrake.clamp(c.airbrake);
+    n.brake_left = limits.brake.clamp(c.brake_left);
+    n.brake_right = limits.brake.clamp(c.brake_right);
+    n.steering = limits.steering.clamp(c.steering);
+    for k in 0..MAX_ENGINES {
+        n.throttle[k] = limits.throttle.clamp(c.throttle[k]);
+    }
+    n
+}
+
+impl<'m> Simulation<'m> {
+    pub fn new(model: &'m Model, state: StateVec, controls: Controls, dt_s: f64) -> Simulation<'m> {
+        Simulation {
+            model,
+            time_s: 0.0,
+            dt_s,
+            state,
+            controls: clamp_controls(&controls, &model.aircraft.controls),
+            steps: 0,
+        }
+    }
+
+    /// Number of steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Advances one step with `command` (rate-limited by the actuators).
+    pub fn step(&mut self, command: &Controls) -> Result<(), Divergence> {
+        let dt = self.dt_s;
+        self.controls = actuate(&self.controls, command, &self.model.aircraft.controls, dt);
+        let u = &self.controls;
+        let t = self.time_s;
+        let x = &self.state;
+        let m = self.model;
+        let k1 = m.derivatives(t, x, u, None, None);
+        let k2 = m.derivatives(t + 0.5 * dt, &(x + k1 * (0.5 * dt)), u, None, None);
+        let k3 = m.derivatives(t + 0.5 * dt, &(x + k2 * (0.5 * dt)), u, None, None);
+        let k4 = m.derivatives(t + dt, &(x + k3 * dt), u, None, None);
+        let mut next = x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
+        normalize_quaternion(&mut next);
+        self.steps += 1;
+        self.time_s = t + dt;
+        if let Some(index) = (0..N_STATE).find(|&i| !next[i].is_finite()) {
+            self.state = next;
+            return Err(Divergence::NonFinite {
+                time_s: self.time_s,
+                index,
+            });
+        }
+        self.state = next;
+        self.check_limits()
+    }
+
+    /// All vocabulary variables now.
+    pub fn outputs(&self) -> Outputs {
+        self.model.outputs(self.time_s, &self.state, &self.controls)
+    }
+
+    fn check_limits(&self) -> Result<(), Divergence> {
+        let x = &self.state;
+        let speed = x.fixed_rows::<3>(ix::VEL).norm();
+        let height = self
+            .model
+            .env
+            .ground
+            .height_m(&x.fixed_rows::<3>(ix::POS).into_owned());
+        let values = [
+            speed,
+            x[ix::RATES],
+            x[ix::RATES + 1],
+            x[ix::RATES + 2],
+            height,
+        ];
+        for ((var, factor), value) in GUARDED.iter().zip(values) {
+            let (lo, hi) = var.range_si();
+            let (lo, hi) = if lo < 0.0 {
+                (lo * factor, hi * factor)
+            } else {
+                (lo, hi * factor)
+            };
+            let (lo, hi) = if *var == Var::U { (-hi, hi) } else { (lo, hi) };
+            if value < lo || value > hi {
+                let spec = var.spec();
+                return Err(Divergence::OutOfLimits {
+                    time_s: self.time_s,
+                    var: spec.name,
+                    value: var.display(value),
+                    unit: spec.unit,
+                    min: var.display(lo),
+                    max: var.display(hi),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+#[inline]
+fn normalize_quaternion(x: &mut StateVec) {
+    let n = (x[ix::QUAT].powi(2)
+        + x[ix::QUAT + 1].powi(2)
+        + x[ix::QUAT + 2].powi(2)
+        + x[ix::QUAT + 3].powi(2))
+    .sqrt();
+    if n > 0.0 && n.is_finite() {
+        for k in 0..4 {
+            x[ix::QUAT + k] /= n;
+        }
+    }
+}

@@ -1,0 +1,637 @@
+//! The 6-DOF nonlinear equations of motion of a rigid aircraft over a flat,
+//! non-rotating earth (Stevens, Lewis & Johnson, *Aircraft Control and
+//! Simulation*, 3rd ed., §1.7 "flat-earth, body-axes 6-DOF equations"),
+//! with quaternion attitude.
+//!
+//! The order in which the models run is written down once, in
+//! [`Model::derivatives`] (JSBSim's `eModels`): atmosphere → wind → air data →
+//! aerodynamic forces → propulsion → ground reactions → translational
+//! accelerations → dα/dt → aerodynamic moments → rotational accelerations.
+//!
+//! State (17 numbers, [`StateVec`]): NED position of the CG, ground velocity in
+//! body axes (u, v, w), the body→NED quaternion (q0 scalar first), body rates
+//! (p, q, r), and the spool state of up to [`MAX_ENGINES`] engines.
+
+use super::atmosphere::{self, Atmosphere};
+use super::earth::TangentPlane;
+use super::ground::{self, GearInputs, Ground, Runway};
+use super::propulsion;
+use super::wind::WindField;
+use crate::aircraft::aero::N_AERO_INPUTS;
+use crate::aircraft::{AeroInput, Aircraft, MAX_ENGINES, MassProperties};
+use crate::units::G0_M_S2;
+use crate::vars::{self, Var};
+use nalgebra::{Matrix3, SVector, Vector3};
+
+/// Number of state variables.
+pub const N_STATE: usize = 13 + MAX_ENGINES;
+/// The state vector.
+pub type StateVec = SVector<f64, N_STATE>;
+
+/// Indices into [`StateVec`].
+pub mod ix {
+    pub const POS: usize = 0;
+    pub const VEL: usize = 3;
+    pub const QUAT: usize = 6;
+    pub const RATES: usize = 10;
+    pub const SPOOL: usize = 13;
+}
+
+/// Number of vocabulary variables.
+pub const N_VARS: usize = vars::ALL.len();
+/// Values of every vocabulary variable, SI, indexed by `Var as usize`.
+pub type Outputs = [f64; N_VARS];
+
+/// Control positions (SI: rad; gear, brakes 0…1; levers −1…1) and engine failures.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Controls {
+    pub elevator: f64,
+    pub aileron: f64,
+    pub rudder: f64,
+    pub flap: f64,
+    pub gear: f64,
+    pub spoiler: f64,
+    pub airbrake: f64,
+    pub brake_left: f64,
+    pub brake_right: f64,
+    pub steering: f64,
+    pub throttle: [f64; MAX_ENGINES],
+    pub engine_running: [bool; MAX_ENGINES],
+    /// Rain intensity, m/s of liquid water (an R process; seed 001).
+    pub rain: f64,
+}
+
+impl Default for Controls {
+    fn default() -> Self {
+        Controls {
+            elevator: 0.0,
+            aileron: 0.0,
+            rudder: 0.0,
+            flap: 0.0,
+            gear: 1.0,
+            spoiler: 0.0,
+            airbrake: 0.0,
+            brake_left: 0.0,
+            brake_right: 0.0,
+            steering: 0.0,
+            throttle: [0.0; MAX_ENGINES],
+            engine_running: [true; MAX_ENGINES],
+            rain: 0.0,
+        }
+    }
+}
+
+/// The external conditions of a case.
+#[derive(Debug, Clone)]
+pub struct Environment {
+    pub atmosphere: Atmosphere,
+    pub plane: TangentPlane,
+    pub wind: WindField,
+    pub ground: Ground,
+}
+
+impl Environment {
+    pub fn new(
+        atmosphere: Atmosphere,
+        plane: TangentPlane,
+        wind: WindField,
+        runway: Runway,
+    ) -> Environment {
+        Environment {
+            atmosphere,
+            plane,
+            wind,
+            ground: Ground::new(runway),
+        }
+    }
+}
+
+/// An aircraft with one loading in one environment: what the integrator evaluates.
+#[derive(Debug, Clone)]
+pub struct Model {
+    pub aircraft: Aircraft,
+    pub mass: MassProperties,
+    pub env: Environment,
+    inertia_inv: Matrix3<f64>,
+    arp_body: Vector3<f64>,
+    engine_pos_body: [Vector3<f64>; MAX_ENGINES],
+    n_engines: usize,
+    gear_body: Vec<Vector3<f64>>,
+}
+
+/// Force and moment contributions of one evaluation (for tests and reports).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ForcesMoments {
+    pub aero_force_body: Vector3<f64>,
+    pub aero_moment_body: Vector3<f64>,
+    pub thrust_force_body: Vector3<f64>,
+    pub thrust_moment_body: Vector3<f64>,
+    pub gear_force_body: Vector3<f64>,
+    pub gear_moment_body: Vector3<f64>,
+    pub gear_loads_n: [f64; 3],
+    pub thrust_n: [f64; MAX_ENGINES],
+}
+
+/// Rotation body → NED of a quaternion (q0 scalar first; normalised here).
+#[inline]
+pub fn ned_from_body(q: &[f64; 4]) -> Matrix3<f64> {
+    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+    let (q0, q1, q2, q3) = (q[0] / n, q[1] / n, q[2] / n, q[3] / n);
+    Matrix3::new(
+        q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3,
+        2.0 * (q1 * q2 - q0 * q3),
+        2.0 * (q1 * q3 + q0 * q2),
+        2.0 * (q1 * q2 + q0 * q3),
+        q0 * q0 - q1 * q1 + q2 * q2 - q3 * q3,
+        2.0 * (q2 * q3 - q0 * q1),
+        2.0 * (q1 * q3 - q0 * q2),
+        2.0 * (q2 * q3 + q0 * q1),
+        q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3,
+    )
+}
+
+/// Quaternion of Euler angles (ZYX: heading ψ, pitch θ, bank φ), rad.
+pub fn quat_from_euler(phi: f64, theta: f64, psi: f64) -> [f64; 4] {
+    let (sp, cp) = (phi / 2.0).sin_cos();
+    let (st, ct) = (theta / 2.0).sin_cos();
+    let (ss, cs) = (psi / 2.0).sin_cos();
+    [
+        cp * ct * cs + sp * st * ss,
+        sp * ct * cs - cp * st * ss,
+        cp * st * cs + sp * ct * ss,
+        cp * ct * ss - sp * st * cs,
+    ]
+}
+
+/// Euler angles (φ, θ, ψ) of a body → NED rotation, rad; ψ in [0, 2π).
+pub fn euler_from_dcm(r: &Matrix3<f64>) -> (f64, f64, f64) {
+    let phi = r[(2, 1)].atan2(r[(2, 2)]);
+    let theta = (-r[(2, 0)]).clamp(-1.0, 1.0).asin();
+    let psi = r[(1, 0)].atan2(r[(0, 0)]).rem_euclid(std::f64::consts::TAU);
+    (phi, theta, psi)
+}
+
+impl Model {
+    pub fn new(aircraft: Aircraft, mass: MassProperties, env: Environment) -> Model {
+        let inertia_inv = mass
+            .inertia_kg_m2
+            .try_inverse()
+            .unwrap_or_else(Matrix3::identity);
+        let arp_body = aircraft.body_from_structural(&aircraft.aero_reference_m, &mass);
+        let mut engine_pos_body = [Vector3::zeros(); MAX_ENGINES];
+        for (k, e) in aircraft.engines.iter().enumerate().take(MAX_ENGINES) {
+            engine_pos_body[k] = aircraft.body_from_structural(&e.position_m, &mass);
+        }
+        let gear_body = aircraft
+            .gear
+            .iter()
+            .map(|s| aircraft.body_from_structural(&s.position_m, &mass))
+            .collect();
+        Model {
+            n_engines: aircraft.engines.len().min(MAX_ENGINES),
+            aircraft,
+            mass,
+            env,
+            inertia_inv,
+            arp_body,
+            engine_pos_body,
+            gear_body,
+        }
+    }
+
+    pub fn n_engines(&self) -> usize {
+        self.n_engines
+    }
+
+    /// Position of the engine thrust points relative to the CG, body axes.
+    pub fn engine_positions_body(&self) -> &[Vector3<f64>] {
+        &self.engine_pos_body[..self.n_engines]
+    }
+
+    /// Gear contact points relative to the CG, body axes.
+    pub fn gear_positions_body(&self) -> &[Vector3<f64>] {
+        &self.gear_body
+    }
+
+    /// State derivative at time `t`; fills `out` (all vocabulary variables)
+    /// and `parts` (force breakdown) when given. Allocates nothing.
+    pub fn derivatives(
+        &self,
+        t: f64,
+        x: &StateVec,
+        u: &Controls,
+        out: Option<&mut Outputs>,
+        parts: Option<&mut ForcesMoments>,
+    ) -> StateVec {
+        let ac = &self.aircraft;
+        let pos = Vector3::new(x[0], x[1], x[2]);
+        let vel_b = Vector3::new(x[3], x[4], x[5]);
+        let quat = [x[6], x[7], x[8], x[9]];
+        let omega = Vector3::new(x[10], x[11], x[12]);
+        let r_nb = ned_from_body(&quat);
+        let r_bn = r_nb.transpose();
+
+        // atmosphere and wind
+        let h_msl = self.env.plane.altitude_msl_m(&pos);
+        let air = self.env.atmosphere.at(h_msl);
+        let wind = self.env.wind.sample(t, &pos);
+        let wind_b = r_bn * wind.velocity_ned;
+        let vel_air_b = vel_b - wind_b;
+
+        // air data
+        let tas = vel_air_b.norm();
+        let v_safe = tas.max(1.0);
+        let alpha = vel_air_b.z.atan2(vel_air_b.x);
+        let beta = (vel_air_b.y / v_safe).clamp(-1.0, 1.0).asin();
+        let qbar = 0.5 * air.density_kg_m3 * tas * tas;
+        let mach = tas / air.speed_of_sound_m_s;
+        let hp = atmosphere::pressure_altitude_m(air.pressure_pa);
+        // wind-induced rotation of the air mass, body axes (Etkin §13)
+        let grad_b = r_bn * wind.gradient_ned * r_nb;
+        let omega_wind = Vector3::new(grad_b[(2, 1)], -grad_b[(2, 0)], grad_b[(1, 0)]);
+        let omega_air = omega - omega_wind;
+
+        // ground
+        let ground = &self.env.ground;
+        let height_agl = ground.height_m(&pos);
+        let arp_height = ground.height_m(&(pos + r_nb * self.arp_body));
+
+        // aerodynamic inputs
+        let (b, c, s) = (ac.span_m, ac.chord_m, ac.wing_area_m2);
+        let aero = &ac.aero;
+        let mut inp = [0.0; N_AERO_INPUTS];
+        inp[AeroInput::Alpha as usize] = alpha;
+        inp[AeroInput::Beta as usize] = beta;
+        inp[AeroInput::AbsBeta as usize] = beta.abs();
+        inp[AeroInput::Mach as usize] = mach;
+        inp[AeroInput::Flap as usize] = u.flap;
+        inp[AeroInput::FlapNorm as usize] = u.flap / aero.flap_max_rad;
+        inp[AeroInput::Gear as usize] = u.gear;
+        inp[AeroInput::SpoilerNorm as usize] = u.spoiler / aero.spoiler_max_rad;
+        inp[AeroInput::AirbrakeNorm as usize] = u.airbrake / aero.airbrake_max_rad;
+        inp[AeroInput::Elevator as usize] = u.elevator;
+        inp[AeroInput::AbsElevator as usize] = u.elevator.abs();
+        inp[AeroInput::Aileron as usize] = u.aileron;
+        inp[AeroInput::Rudder as usize] = u.rudder;
+        inp[AeroInput::PHat as usize] = omega_air.x * b / (2.0 * v_safe);
+        inp[AeroInput::QHat as usize] = omega_air.y * c / (2.0 * v_safe);
+        inp[AeroInput::RHat as usize] = omega_air.z * b / (2.0 * v_safe);
+        inp[AeroInput::HeightOverSpan as usize] = (arp_height / b).max(0.0);
+        inp[AeroInput::Rain as usize] = u.rain;
+        let (phi_now, _, _) = euler_from_dcm(&r_nb);
+        inp[AeroInput::Phi as usize] = phi_now;
+
+        // wind → body rotation for aerodynamic forces (wind axes: -D, Y, -L)
+        let (sa, ca) = alpha.sin_cos();
+        let (sb, cb) = beta.sin_cos();
+        let body_from_wind = Matrix3::new(
+            ca * cb,
+            -ca * sb,
+            -sa, //
+            sb,
+            cb,
+            0.0, //
+            sa * cb,
+            -sa * sb,
+            ca,
+        );
+        let aero_force = |inp: &mut [f64; N_AERO_INPUTS]| {
+            let [cl, cd, cy] = aero.forces(inp);
+            (body_from_wind * Vector3::new(-cd, cy, -cl)) * (qbar * s)
+        };
+        let mut f_aero = aero_force(&mut inp);
+
+        // propulsion
+        let mut f_thrust = Vector3::zeros();
+        let mut m_thrust = Vector3::zeros();
+        let mut thrusts = [0.0; MAX_ENGINES];
+        let mut dx = StateVec::zeros();
+        for k in 0..self.n_engines {
+            let e = &ac.engines[k];
+            let power = x[ix::SPOOL + k];
+            let running = u.engine_running[k];
+            let thrust = propulsion::thrust_n(e, power, u.throttle[k], running, tas, hp);
+            thrusts[k] = thrust;
+            let f = e.thrust_dir_body * thrust;
+            f_thrust += f;
+            m_thrust += self.engine_pos_body[k].cross(&f);
+            let target = propulsion::spool_target(u.throttle[k], running);
+            dx[ix::SPOOL + k] = propulsion::spool_rate(e, power, target);
+        }
+
+        // ground reactions
+        let mut f_gear = Vector3::zeros();
+        let mut m_gear = Vector3::zeros();
+        let mut loads = [0.0; 3];
+        let gear_down = u.gear > 0.99;
+        if height_agl < 20.0 {
+            let body_x = r_nb.column(0).into_owned();
+            let body_y = r_nb.column(1).into_owned();
+            let vel_ned = r_nb * vel_b;
+            let inputs = GearInputs {
+                brake_left: u.brake_left,
+                brake_right: u.brake_right,
+                steering_rad: u.steering,
+            };
+            for (k, strut) in ac.gear.iter().enumerate() {
+                if strut.retractable && !gear_down {
+                    continue;
+                }
+                let r = self.gear_body[k];
+                let contact = pos + r_nb * r;
+                let contact_vel = vel_ned + r_nb * omega.cross(&r);
+                if let Some(sf) = ground::strut_force(
+                    strut,
+                    ground,
+                    &contact,
+                    &contact_vel,
+                    &body_x,
+                    &body_y,
+                    &inputs,
+                ) {
+                    let fb = r_bn * sf.force_ned;
+                    f_gear += fb;
+                    m_gear += r.cross(&fb);
+                    if k < 3 {
+                        loads[k] = sf.normal_load_n;
+                    }
+                }
+            }
+        }
+
+        // translational dynamics
+        let g = self.env.plane.gravity_m_s2(h_msl);
+        let gravity_b = r_bn * Vector3::new(0.0, 0.0, g);
+        let mass = self.mass.mass_kg;
+        let vel_dot_of = |f_aero: &Vector3<f64>| {
+            (f_aero + f_thrust + f_gear) / mass + gravity_b - omega.cross(&vel_b)
+        };
+        let mut vel_dot = vel_dot_of(&f_aero);
+
+        // dα/dt from the rate of change of the air-relative velocity:
+        // d(v_air)/dt = v̇ + ω × W_b − R_bn (∂W/∂t + ∇W · v_ned)
+        let vel_ned = r_nb * vel_b;
+        let wind_dot_ned = wind.time_rate_ned + wind.gradient_ned * vel_ned;
+        let alpha_dot_of = |vd: &Vector3<f64>| {
+            let va_dot = vd + omega.cross(&wind_b) - r_bn * wind_dot_ned;
+            let den = (vel_air_b.x * vel_air_b.x + vel_air_b.z * vel_air_b.z).max(1.0);
+            (vel_air_b.x * va_dot.z - vel_air_b.z * va_dot.x) / den
+        };
+        let mut alpha_dot = alpha_dot_of(&vel_dot);
+        inp[AeroInput::AlphaDotHat as usize] = alpha_dot * c / (2.0 * v_safe);
+        if aero.forces_use_alpha_dot {
+            f_aero = aero_force(&mut inp);
+            vel_dot = vel_dot_of(&f_aero);
+            alpha_dot = alpha_dot_of(&vel_dot);
+            inp[AeroInput::AlphaDotHat as usize] = alpha_dot * c / (2.0 * v_safe);
+        }
+
+        // rotational dynamics
+        let [cr, cm, cn] = aero.moments(&inp);
+        let m_aero_arp = Vector3::new(cr * b, cm * c, cn * b) * (qbar * s);
+        let m_aero = m_aero_arp + self.arp_body.cross(&f_aero);
+        let moment = m_aero + m_thrust + m_gear;
+        let i = &self.mass.inertia_kg_m2;
+        let omega_dot = self.inertia_inv * (moment - omega.cross(&(i * omega)));
+
+        // kinematics
+        let pos_dot = vel_ned;
+        let (q0, q1, q2, q3) = (quat[0], quat[1], quat[2], quat[3]);
+        let (p, q, r) = (omega.x, omega.y, omega.z);
+        dx[0] = pos_dot.x;
+        dx[1] = pos_dot.y;
+        dx[2] = pos_dot.z;
+        dx[3] = vel_dot.x;
+        dx[4] = vel_dot.y;
+        dx[5] = vel_dot.z;
+        dx[6] = 0.5 * (-q1 * p - q2 * q - q3 * r);
+        dx[7] = 0.5 * (q0 * p + q2 * r - q3 * q);
+        dx[8] = 0.5 * (q0 * q + q3 * p - q1 * r);
+        dx[9] = 0.5 * (q0 * r + q1 * q - q2 * p);
+        dx[10] = omega_dot.x;
+        dx[11] = omega_dot.y;
+        dx[12] = omega_dot.z;
+
+        if let Some(parts) = parts {
+            *parts = ForcesMoments {
+                aero_force_body: f_aero,
+                aero_moment_body: m_aero,
+                thrust_force_body: f_thrust,
+                thrust_moment_body: m_thrust,
+                gear_force_body: f_gear,
+                gear_moment_body: m_gear,
+                gear_loads_n: loads,
+                thrust_n: thrusts,
+            };
+        }
+
+        if let Some(o) = out {
+            let specific_force = (f_aero + f_thrust + f_gear) / mass;
+            let (phi, theta, psi) = euler_from_dcm(&r_nb);
+            let (lat, lon, alt_geo) = self.env.plane.geodetic_from_ned(&pos);
+            let (rx, ry) = ground.runway_xy(&pos);
+            let gs = (vel_ned.x * vel_ned.x + vel_ned.y * vel_ned.y).sqrt();
+            let vel_air_ned = r_nb * vel_air_b;
+            let cas = atmosphere::cas_from_mach(mach, air.pressure_pa);
+            let wind_h = (wind.velocity_ned.x.powi(2) + wind.velocity_ned.y.powi(2)).sqrt();
+            let lowest_gear = self
+                .gear_body
+                .iter()
+                .map(|r| ground.height_m(&(pos + r_nb * r)))
+                .fold(f64::INFINITY, f64::min);
+            let energy_rate =
+                -vel_ned.z + tas * vel_air_b.dot(&(vel_dot - r_bn * wind_dot_ned)) / (v_safe * g);
+            let set = |o: &mut Outputs, v: Var, value: f64| o[v as usize] = value;
+            set(o, Var::Time, t);
+            set(o, Var::North, pos.x);
+            set(o, Var::East, pos.y);
+            set(o, Var::AltMsl, h_msl);
+            let _ = alt_geo;
+            set(o, Var::HeightAgl, height_agl);
+            set(o, Var::PressureAlt, hp);
+            set(
+                o,
+                Var::RadioAlt,
+                if lowest_gear.is_finite() {
+                    lowest_gear
+                } else {
+                    height_agl
+                },
+            );
+            set(o, Var::Latitude, lat.to_radians());
+            set(o, Var::Longitude, lon.to_radians());
+            set(o, Var::RunwayX, rx);
+            set(o, Var::RunwayY, ry);
+            set(o, Var::VelNorth, vel_ned.x);
+            set(o, Var::VelEast, vel_ned.y);
+            set(o, Var::VelDown, vel_ned.z);
+            set(o, Var::VerticalSpeed, -vel_ned.z);
+            set(o, Var::GroundSpeed, gs);
+            set(
+                o,
+                Var::Track,
+                if gs > 1.5 {
+                    vel_ned.y.atan2(vel_ned.x).rem_euclid(std::f64::consts::TAU)
+                } else {
+                    psi
+                },
+            );
+            set(o, Var::U, vel_b.x);
+            set(o, Var::V, vel_b.y);
+            set(o, Var::W, vel_b.z);
+            set(o, Var::Tas, tas);
+            set(o, Var::Cas, cas);
+            set(o, Var::Ias, cas);
+            set(o, Var::Eas, atmosphere::eas(tas, air.density_kg_m3));
+            set(o, Var::Mach, mach);
+            set(o, Var::Alpha, alpha);
+            set(o, Var::Beta, beta);
+            set(o, Var::AlphaDot, alpha_dot);
+            set(o, Var::Qbar, qbar);
+            set(o, Var::Phi, phi);
+            set(o, Var::Theta, theta);
+            set(o, Var::Psi, psi);
+            set(o, Var::Gamma, (-vel_ned.z).atan2(gs));
+            set(
+                o,
+                Var::GammaAir,
+                (-vel_air_ned.z).atan2((vel_air_ned.x.powi(2) + vel_air_ned.y.powi(2)).sqrt()),
+            );
+            set(o, Var::P, omega.x);
+            set(o, Var::Q, omega.y);
+            set(o, Var::R, omega.z);
+            set(o, Var::PDot, omega_dot.x);
+            set(o, Var::QDot, omega_dot.y);
+            set(o, Var::RDot, omega_dot.z);
+            set(o, Var::Nx, specific_force.x);
+            set(o, Var::Ny, specific_force.y);
+            set(o, Var::Nz, -specific_force.z);
+            let cl = inp[AeroInput::Cl as usize];
+            let [_, cd, cy] = [
+                cl,
+                aero.axis(crate::aircraft::Axis::Drag, &inp),
+                aero.axis(crate::aircraft::Axis::Side, &inp),
+            ];
+            set(o, Var::Cl, cl);
+            set(o, Var::Cd, cd);
+            set(o, Var::Cy, cy);
+            set(o, Var::CRoll, cr);
+            set(o, Var::CPitch, cm);
+            set(o, Var::CYaw, cn);
+            set(o, Var::Lift, cl * qbar * s);
+            set(o, Var::Drag, cd * qbar * s);
+            set(o, Var::Elevator, u.elevator);
+            set(o, Var::Aileron, u.aileron);
+            set(o, Var::Rudder, u.rudder);
+            set(o, Var::Flap, u.flap);
+            set(o, Var::Gear, u.gear);
+            set(o, Var::Spoiler, u.spoiler);
+            set(o, Var::Airbrake, u.airbrake);
+            set(o, Var::BrakeLeft, u.brake_left);
+            set(o, Var::BrakeRight, u.brake_right);
+            set(o, Var::Steering, u.steering);
+            set(o, Var::Throttle1, u.throttle[0]);
+            set(o, Var::Throttle2, u.throttle[1]);
+            set(o, Var::Trim, 0.0);
+            set(o, Var::Thrust1, thrusts[0]);
+            set(o, Var::Thrust2, thrusts[1]);
+            set(o, Var::Power1, x[ix::SPOOL]);
+            set(o, Var::Power2, x[ix::SPOOL + 1]);
+            set(o, Var::Running1, f64::from(u8::from(u.engine_running[0])));
+            set(o, Var::Running2, f64::from(u8::from(u.engine_running[1])));
+            set(o, Var::WindNorth, wind.velocity_ned.x);
+            set(o, Var::WindEast, wind.velocity_ned.y);
+            set(o, Var::WindDown, wind.velocity_ned.z);
+            set(o, Var::WindSpeed, wind_h);
+            set(
+                o,
+                Var::WindFrom,
+                if wind_h > 0.0 {
+                    (-wind.velocity_ned.y)
+                        .atan2(-wind.velocity_ned.x)
+                        .rem_euclid(std::f64::consts::TAU)
+                } else {
+                    0.0
+                },
+            );
+            set(o, Var::Density, air.density_kg_m3);
+            set(o, Var::StaticPressure, air.pressure_pa);
+            set(o, Var::Temperature, air.temperature_k);
+            set(o, Var::RainIntensity, u.rain);
+            set(o, Var::RunwayMu, ground.runway.mu);
+            set(o, Var::Mass, mass);
+            set(o, Var::CgX, self.mass.cg_m.x);
+            set(
+                o,
+                Var::OnGround,
+                f64::from(u8::from(loads.iter().any(|l| *l > 0.0))),
+            );
+            set(o, Var::LoadNose, loads[0]);
+            set(o, Var::LoadLeft, loads[1]);
+            set(o, Var::LoadRight, loads[2]);
+            set(
+                o,
+                Var::EnergyHeight,
+                height_agl + tas * tas / (2.0 * G0_M_S2),
+            );
+            set(o, Var::EnergyRate, energy_rate);
+        }
+        dx
+    }
+
+    /// All vocabulary variables at a state.
+    pub fn outputs(&self, t: f64, x: &StateVec, u: &Controls) -> Outputs {
+        let mut o = [0.0; N_VARS];
+        self.derivatives(t, x, u, Some(&mut o), None);
+        o
+    }
+
+    /// Force and moment breakdown at a state.
+    pub fn forces(&self, t: f64, x: &StateVec, u: &Controls) -> ForcesMoments {
+        let mut parts = ForcesMoments::default();
+        self.derivatives(t, x, u, None, Some(&mut parts));
+        parts
+    }
+}
+
+/// Builds a state from position, body ground velocity, Euler angles, rates and spool states.
+pub fn state_from(
+    pos_ned: Vector3<f64>,
+    vel_body: Vector3<f64>,
+    euler: (f64, f64, f64),
+    rates: Vector3<f64>,
+    spool: [f64; MAX_ENGINES],
+) -> StateVec {
+    let q = quat_from_euler(euler.0, euler.1, euler.2);
+    let mut x = StateVec::zeros();
+    x.fixed_rows_mut::<3>(ix::POS).copy_from(&pos_ned);
+    x.fixed_rows_mut::<3>(ix::VEL).copy_from(&vel_body);
+    for k in 0..4 {
+        x[ix::QUAT + k] = q[k];
+    }
+    x.fixed_rows_mut::<3>(ix::RATES).copy_from(&rates);
+    for k in 0..MAX_ENGINES {
+        x[ix::SPOOL + k] = spool[k];
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn euler_quaternion_round_trip() {
+        for (phi, theta, psi) in [(0.3, -0.2, 1.0), (-1.2, 0.7, 5.5), (0.0, 0.0, 0.0)] {
+            let r = ned_from_body(&quat_from_euler(phi, theta, psi));
+            let (a, b, c) = euler_from_dcm(&r);
+            assert!((a - phi).abs() < 1e-12 && (b - theta).abs() < 1e-12);
+            assert!((c - psi.rem_euclid(std::f64::consts::TAU)).abs() < 1e-12);
+            // orthonormal
+            assert!((r * r.transpose() - Matrix3::identity()).norm() < 1e-12);
+        }
+        // heading 90°: body x points east
+        let r = ned_from_body(&quat_from_euler(0.0, 0.0, std::f64::consts::FRAC_PI_2));
+        assert!((r * Vector3::x() - Vector3::y()).norm() < 1e-12);
+    }
+}

@@ -1,0 +1,156 @@
+//! The wind field: air-mass velocity in earth axes (NED, the direction the air
+//! moves *to*; `down > 0` is a downdraft) as a function of time and position,
+//! with its spatial gradient and time derivative.
+//!
+//! The gradient enters the equations of motion twice: through dα/dt (the rate
+//! of change of the air-relative velocity along the path) and as the
+//! wind-induced rotation of the air mass relative to the airframe (Etkin,
+//! *Dynamics of Atmospheric Flight*, §13: p_w = ∂w/∂y, q_w = −∂w/∂x,
+//! r_w = ∂v/∂x in body axes), which the aerodynamic rate derivatives see.
+//!
+//! A field is a sum of components; the scenario's W processes (seed 001,
+//! frames (13)–(16)) and the identified wind of `fit` become components.
+
+use super::super::aircraft::Table;
+use nalgebra::{Matrix3, Vector3};
+
+/// What a profile component is tabulated against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ProfileArgument {
+    /// Time from the case start, s.
+    Time,
+    /// Height above the case origin (−down), m.
+    Height,
+    /// North position, m.
+    North,
+    /// East position, m.
+    East,
+}
+
+/// One component of the field.
+#[derive(Debug, Clone)]
+pub enum WindComponent {
+    /// Steady, uniform wind, NED m/s.
+    Uniform(Vector3<f64>),
+    /// Piecewise-linear profile of each NED component against one argument.
+    Profile {
+        argument: ProfileArgument,
+        north: Table,
+        east: Table,
+        down: Table,
+    },
+}
+
+/// The wind at one point and instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WindSample {
+    /// Air-mass velocity, NED, m/s.
+    pub velocity_ned: Vector3<f64>,
+    /// ∂W_i/∂x_j in NED (row i: wind component, column j: position coordinate), 1/s.
+    pub gradient_ned: Matrix3<f64>,
+    /// ∂W/∂t at a fixed point, m/s².
+    pub time_rate_ned: Vector3<f64>,
+}
+
+impl WindSample {
+    pub const CALM: WindSample = WindSample {
+        velocity_ned: Vector3::new(0.0, 0.0, 0.0),
+        gradient_ned: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        time_rate_ned: Vector3::new(0.0, 0.0, 0.0),
+    };
+}
+
+/// A sum of wind components.
+#[derive(Debug, Clone, Default)]
+pub struct WindField {
+    pub components: Vec<WindComponent>,
+}
+
+impl WindField {
+    pub fn calm() -> WindField {
+        WindField::default()
+    }
+
+    pub fn uniform(velocity_ned: Vector3<f64>) -> WindField {
+        WindField {
+            components: vec![WindComponent::Uniform(velocity_ned)],
+        }
+    }
+
+    /// The wind from a direction (true, deg) at a speed (m/s), as NED velocity: from 270° blows east.
+    pub fn from_direction(from_deg: f64, speed_m_s: f64) -> Vector3<f64> {
+        let d = from_deg.to_radians();
+        Vector3::new(-speed_m_s * d.cos(), -speed_m_s * d.sin(), 0.0)
+    }
+
+    /// The wind at time `t_s` and NED position `pos_ned_m`.
+    #[inline]
+    pub fn sample(&self, t_s: f64, pos_ned_m: &Vector3<f64>) -> WindSample {
+        let mut out = WindSample::CALM;
+        for c in &self.components {
+            match c {
+                WindComponent::Uniform(v) => out.velocity_ned += v,
+                WindComponent::Profile {
+                    argument,
+                    north,
+                    east,
+                    down,
+                } => {
+                    let (x, column, sign) = match argument {
+                        ProfileArgument::Time => (t_s, None, 1.0),
+                        ProfileArgument::Height => (-pos_ned_m.z, Some(2), -1.0),
+                        ProfileArgument::North => (pos_ned_m.x, Some(0), 1.0),
+                        ProfileArgument::East => (pos_ned_m.y, Some(1), 1.0),
+                    };
+                    let (vn, sn) = north.eval_with_slope_1d(x);
+                    let (ve, se) = east.eval_with_slope_1d(x);
+                    let (vd, sd) = down.eval_with_slope_1d(x);
+                    out.velocity_ned += Vector3::new(vn, ve, vd);
+                    let slope = Vector3::new(sn, se, sd) * sign;
+                    match column {
+                        None => out.time_rate_ned += slope,
+                        Some(j) => {
+                            let mut col = out.gradient_ned.column_mut(j);
+                            col += slope;
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn direction_convention_matches_the_data_readme() {
+        // shared data README: a wind from 028° at 7 m/s is (n, e) = (-6.18, -3.29) m/s
+        let v = WindField::from_direction(28.0, 7.0);
+        assert!(
+            (v.x + 6.18).abs() < 0.005 && (v.y + 3.29).abs() < 0.005,
+            "{v}"
+        );
+    }
+
+    #[test]
+    fn height_profile_gives_the_vertical_gradient() {
+        // headwind shear: north wind grows 0.1 m/s per metre of height
+        let t = |vals: Vec<f64>| Table::new_1d(vec![0.0, 100.0], vals).unwrap();
+        let f = WindField {
+            components: vec![WindComponent::Profile {
+                argument: ProfileArgument::Height,
+                north: t(vec![0.0, 10.0]),
+                east: t(vec![0.0, 0.0]),
+                down: t(vec![0.0, 0.0]),
+            }],
+        };
+        let s = f.sample(0.0, &Vector3::new(0.0, 0.0, -50.0));
+        assert!((s.velocity_ned.x - 5.0).abs() < 1e-12);
+        // ∂Wn/∂down = -0.1 1/s
+        assert!((s.gradient_ned[(0, 2)] + 0.1).abs() < 1e-12);
+    }
+}

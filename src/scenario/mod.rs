@@ -1,0 +1,8 @@
+//! Flight situation scenarios (seed 001, "FLIGHT SCENARIO DATA SYSTEM"): the
+//! case file that names everything a run needs, and the scheduled controls
+//! that drive the model. Events, processes and the silicon pilot extend it.
+
+pub mod case;
+pub mod schedule;
+
+pub use case::Case;

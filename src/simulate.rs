@@ -1,0 +1,311 @@
+//! `recon simulate`: fly a case as written — initial condition, scheduled
+//! controls and failures — and record the flight F_k (seed 000: "the recorded
+//! time history of one run") at the case's output rate.
+//!
+//! A diverging run ends with its reason and time; the samples up to then are
+//! kept and the summary says what happened.
+
+use crate::dynamics::model::{Controls, Model, StateVec, state_from};
+use crate::dynamics::trim::{self, Trim, TrimError};
+use crate::dynamics::{Divergence, Simulation};
+use crate::scenario::case::{Case, InitialCondition};
+use crate::vars::Var;
+use nalgebra::Vector3;
+use serde::Serialize;
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+/// The recorded time history of one run, SI values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Flight {
+    pub vars: Vec<Var>,
+    /// One row per output sample, in `vars` order.
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl Flight {
+    /// The column of one variable, if recorded.
+    pub fn column(&self, var: Var) -> Option<Vec<f64>> {
+        let j = self.vars.iter().position(|v| *v == var)?;
+        Some(self.rows.iter().map(|r| r[j]).collect())
+    }
+
+    /// Writes the flight as CSV: header `name [unit]`, values in display units.
+    pub fn write_csv(&self, out: &mut impl Write) -> std::io::Result<()> {
+        let header: Vec<String> = self
+            .vars
+            .iter()
+            .map(|v| format!("{} [{}]", v.name(), v.spec().unit))
+            .collect();
+        writeln!(out, "{}", header.join(","))?;
+        let mut line = String::new();
+        for row in &self.rows {
+            line.clear();
+            for (j, (v, x)) in self.vars.iter().zip(row).enumerate() {
+                if j > 0 {
+                    line.push(',');
+                }
+                let shown = v.display(*x);
+                line.push_str(&format!("{}", round_sig(shown)));
+            }
+            writeln!(out, "{line}")?;
+        }
+        Ok(())
+    }
+}
+
+/// Rounds to 10 significant digits for output (keeps CSVs readable and stable).
+fn round_sig(x: f64) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let digits = 10 - (x.abs().log10().floor() as i32) - 1;
+    let scale = 10f64.powi(digits.clamp(-300, 300));
+    (x * scale).round() / scale
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum RunStatus {
+    Completed,
+    Diverged { reason: String, time_s: f64 },
+}
+
+/// The initial condition as solved.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct InitialSummary {
+    pub mode: String,
+    pub alpha_deg: f64,
+    pub beta_deg: f64,
+    pub theta_deg: f64,
+    pub tas_kt: f64,
+    pub elevator_deg: f64,
+    pub aileron_deg: f64,
+    pub rudder_deg: f64,
+    pub throttle_pct: Vec<f64>,
+    pub trim_residual: f64,
+    pub trim_iterations: usize,
+}
+
+/// Range of one recorded variable (display units).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VarRange {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub min: f64,
+    pub max: f64,
+    pub last: f64,
+}
+
+/// The JSON summary of a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunSummary {
+    pub tool: String,
+    pub case: String,
+    pub aircraft: String,
+    pub mass_kg: f64,
+    pub cg_x_m: f64,
+    #[serde(flatten)]
+    pub status: RunStatus,
+    pub simulated_s: f64,
+    pub steps: u64,
+    pub dt_s: f64,
+    pub wall_time_s: f64,
+    pub real_time_factor: f64,
+    pub initial: InitialSummary,
+    pub variables: Vec<VarRange>,
+}
+
+/// Why a case could not be started.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    #[error("initial condition: {0}")]
+    Trim(#[from] TrimError),
+}
+
+/// The model a case flies.
+pub fn model_of(case: &Case) -> Model {
+    let mass = case.aircraft.mass_properties(case.fuel_fraction);
+    Model::new(case.aircraft.clone(), mass, case.environment.clone())
+}
+
+/// Solves the case's initial condition: state, controls, and a summary.
+pub fn initial_state(
+    case: &Case,
+    model: &Model,
+) -> Result<(StateVec, Controls, InitialSummary), SimError> {
+    let (mode, t): (&str, Trim) = match &case.initial {
+        InitialCondition::Trim(req) => ("trim", trim::trim_airborne(model, req)?),
+        InitialCondition::Ground {
+            heading_rad,
+            controls,
+        } => (
+            "ground",
+            trim::trim_on_ground(model, *heading_rad, controls)?,
+        ),
+        InitialCondition::State {
+            request,
+            pitch_rad,
+            alpha_rad,
+        } => {
+            let air = model.env.atmosphere.at(request.altitude_msl_m);
+            let tas = match request.airspeed {
+                trim::Airspeed::Tas(v) => v,
+                trim::Airspeed::Cas(v) => crate::dynamics::atmosphere::tas_from_cas(v, &air),
+            };
+            let pos = Vector3::new(
+                request.north_m,
+                request.east_m,
+                model.env.plane.origin.elevation_m - request.altitude_msl_m,
+            );
+            let vel_air = Vector3::new(alpha_rad.cos(), 0.0, alpha_rad.sin()) * tas;
+            let euler = (request.bank_rad, *pitch_rad, request.heading_rad);
+            let r_nb = crate::dynamics::model::ned_from_body(
+                &crate::dynamics::model::quat_from_euler(euler.0, euler.1, euler.2),
+            );
+            let wind = model.env.wind.sample(0.0, &pos).velocity_ned;
+            let vel = vel_air + r_nb.transpose() * wind;
+            let c = request.config;
+            let mut spool = [0.0; crate::aircraft::MAX_ENGINES];
+            for k in 0..model.n_engines() {
+                spool[k] = c.throttle[k].abs();
+            }
+            let x = state_from(pos, vel, euler, Vector3::zeros(), spool);
+            let t = Trim {
+                state: x,
+                controls: c,
+                alpha_rad: *alpha_rad,
+                beta_rad: 0.0,
+                theta_rad: *pitch_rad,
+                tas_m_s: tas,
+                residual: f64::NAN,
+                iterations: 0,
+            };
+            ("state", t)
+        }
+    };
+    let c = &t.controls;
+    let summary = InitialSummary {
+        mode: mode.to_string(),
+        alpha_deg: t.alpha_rad.to_degrees(),
+        beta_deg: t.beta_rad.to_degrees(),
+        theta_deg: t.theta_rad.to_degrees(),
+        tas_kt: crate::units::to_kt(t.tas_m_s),
+        elevator_deg: c.elevator.to_degrees(),
+        aileron_deg: c.aileron.to_degrees(),
+        rudder_deg: c.rudder.to_degrees(),
+        throttle_pct: c.throttle[..model.n_engines()]
+            .iter()
+            .map(|x| x * 100.0)
+            .collect(),
+        trim_residual: if t.residual.is_finite() {
+            t.residual
+        } else {
+            0.0
+        },
+        trim_iterations: t.iterations,
+    };
+    Ok((t.state, t.controls, summary))
+}
+
+/// Runs a case to its duration (or divergence).
+pub fn run(case: &Case) -> Result<(Flight, RunSummary), SimError> {
+    let model = model_of(case);
+    let (x0, u0, initial) = initial_state(case, &model)?;
+    let started = Instant::now();
+    let mut sim = Simulation::new(&model, x0, u0, case.dt_s);
+    let schedule = case.schedule.resolve(&u0);
+    let every = ((1.0 / (case.output_rate_hz * case.dt_s)).round() as u64).max(1);
+    let n_steps = (case.duration_s / case.dt_s).round() as u64;
+    let mut flight = Flight {
+        vars: case.outputs.clone(),
+        rows: Vec::with_capacity((n_steps / every + 1) as usize),
+    };
+    let record = |sim: &Simulation, flight: &mut Flight| {
+        let o = sim.outputs();
+        flight
+            .rows
+            .push(flight.vars.iter().map(|v| o[*v as usize]).collect());
+    };
+    record(&sim, &mut flight);
+    let mut status = RunStatus::Completed;
+    for step in 1..=n_steps {
+        let t = sim.time_s;
+        let mut cmd = schedule.command(t, &u0);
+        for (engine, at) in &case.failures {
+            if t >= *at {
+                cmd.engine_running[*engine] = false;
+            }
+        }
+        if let Err(e) = sim.step(&cmd) {
+            record(&sim, &mut flight);
+            let time_s = match &e {
+                Divergence::NonFinite { time_s, .. } | Divergence::OutOfLimits { time_s, .. } => {
+                    *time_s
+                }
+            };
+            status = RunStatus::Diverged {
+                reason: e.to_string(),
+                time_s,
+            };
+            break;
+        }
+        if step % every == 0 {
+            record(&sim, &mut flight);
+        }
+    }
+    let wall = started.elapsed().as_secs_f64();
+    let simulated = sim.time_s;
+    let variables = flight
+        .vars
+        .iter()
+        .enumerate()
+        .map(|(j, v)| {
+            let col = flight.rows.iter().map(|r| v.display(r[j]));
+            let (min, max) = col
+                .clone()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                    (a.min(x), b.max(x))
+                });
+            VarRange {
+                name: v.name(),
+                unit: v.spec().unit,
+                min,
+                max,
+                last: col.last().unwrap_or(f64::NAN),
+            }
+        })
+        .collect();
+    let summary = RunSummary {
+        tool: format!("recon {}", env!("CARGO_PKG_VERSION")),
+        case: case.name.clone(),
+        aircraft: case.aircraft.name.clone(),
+        mass_kg: model.mass.mass_kg,
+        cg_x_m: model.mass.cg_m.x,
+        status,
+        simulated_s: simulated,
+        steps: sim.steps(),
+        dt_s: case.dt_s,
+        wall_time_s: wall,
+        real_time_factor: if wall > 0.0 {
+            simulated / wall
+        } else {
+            f64::INFINITY
+        },
+        initial,
+        variables,
+    };
+    Ok((flight, summary))
+}
+
+/// Writes `flight.csv` and `summary.json` into `dir`.
+pub fn write_outputs(dir: &Path, flight: &Flight, summary: &RunSummary) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let mut csv = std::io::BufWriter::new(std::fs::File::create(dir.join("flight.csv"))?);
+    flight.write_csv(&mut csv)?;
+    csv.flush()?;
+    let json = serde_json::to_string_pretty(summary).map_err(std::io::Error::other)?;
+    std::fs::write(dir.join("summary.json"), json + "\n")
+}

@@ -1,0 +1,360 @@
+//! Validation of the 6-DOF model against analytic results and its own
+//! linearisation (issue: foundation, "Validation").
+
+mod common;
+
+use common::*;
+use nalgebra::Vector3;
+use recon::aircraft::{MAX_ENGINES, Table};
+use recon::dynamics::linear::{self, LATERAL, LONGITUDINAL};
+use recon::dynamics::model::{StateVec, ned_from_body, state_from};
+use recon::dynamics::trim::{trim_airborne, trim_on_ground};
+use recon::dynamics::wind::WindField;
+use recon::dynamics::{Controls, Model, Simulation};
+
+fn quat(x: &StateVec) -> [f64; 4] {
+    [x[6], x[7], x[8], x[9]]
+}
+
+/// Torque-free rigid body: the commuter with no aerodynamics, no thrust, far from the ground.
+/// Reference: Euler's equations conserve the inertial angular momentum R·I·ω and the energy ½ωᵀIω.
+#[test]
+fn torque_free_rigid_body_conserves_momentum_and_energy() {
+    let mut ac = commuter();
+    ac.aero.axes = Default::default();
+    let zero = Table::new_1d(vec![0.0, 1.0], vec![0.0, 0.0]).unwrap();
+    for e in &mut ac.engines {
+        e.thrust_n = Table::new(
+            vec![vec![0.0, 1.0], vec![0.0, 1.0], vec![0.0, 1.0]],
+            vec![0.0; 8],
+        )
+        .unwrap();
+        e.windmill_thrust_n = zero.clone();
+    }
+    // products of inertia make the test meaningful: add Ixz
+    ac.empty_inertia_kg_m2[(0, 2)] = -4000.0;
+    ac.empty_inertia_kg_m2[(2, 0)] = -4000.0;
+    let mass = ac.mass_properties(0.5);
+    let model = Model::new(ac, mass, environment(WindField::calm()));
+    // thrown upward from 12 km at 250 m/s so that it stays far from the ground for 60 s
+    let euler = (0.2, 0.1, 0.5);
+    let r_nb = ned_from_body(&recon::dynamics::model::quat_from_euler(
+        euler.0, euler.1, euler.2,
+    ));
+    let x0 = state_from(
+        Vector3::new(0.0, 0.0, -12_000.0),
+        r_nb.transpose() * Vector3::new(0.0, 0.0, -250.0),
+        euler,
+        Vector3::new(0.5, -0.3, 0.4),
+        [0.0; MAX_ENGINES],
+    );
+    let i = model.mass.inertia_kg_m2;
+    let momentum = |x: &StateVec| ned_from_body(&quat(x)) * (i * Vector3::new(x[10], x[11], x[12]));
+    let energy = |x: &StateVec| {
+        let w = Vector3::new(x[10], x[11], x[12]);
+        0.5 * w.dot(&(i * w))
+    };
+    let (h0, e0) = (momentum(&x0), energy(&x0));
+    let mut sim = Simulation::new(&model, x0, Controls::default(), 0.01);
+    for _ in 0..6000 {
+        sim.step(&Controls::default()).unwrap();
+    }
+    let dh = (momentum(&sim.state) - h0).norm() / h0.norm();
+    let de = (energy(&sim.state) - e0).abs() / e0;
+    assert!(
+        dh < 1e-6,
+        "angular momentum relative error {dh:e} over 60 s (tolerance 1e-6)"
+    );
+    assert!(
+        de < 1e-6,
+        "rotational energy relative error {de:e} over 60 s (tolerance 1e-6)"
+    );
+}
+
+/// Trim: residual accelerations < 1e-6, and 60 s of trimmed flight holds altitude within
+/// 1 m and airspeed within 0.1 m/s.
+#[test]
+fn trimmed_flight_stays_trimmed_for_60_s() {
+    for (cas, alt, flap, gear) in [
+        (100.0, 1500.0, 18.0, true),
+        (140.0, 5000.0, 0.0, false),
+        (170.0, 8000.0, 0.0, false),
+    ] {
+        let model = model_at_weight_lb(10429.0);
+        let t = trim_airborne(&model, &level(cas, alt, flap, gear)).unwrap();
+        let dx = model.derivatives(0.0, &t.state, &t.controls, None, None);
+        let worst = [dx[3], dx[4], dx[5], dx[10], dx[11], dx[12]]
+            .iter()
+            .fold(0.0_f64, |a, b| a.max(b.abs()));
+        assert!(
+            worst < 1e-6,
+            "trim residual {worst:e} at {cas} kt (tolerance 1e-6)"
+        );
+        let o0 = model.outputs(0.0, &t.state, &t.controls);
+        let mut sim = Simulation::new(&model, t.state, t.controls, 0.01);
+        for _ in 0..6000 {
+            sim.step(&t.controls).unwrap();
+        }
+        let o = sim.outputs();
+        let dh =
+            (o[recon::vars::Var::AltMsl as usize] - o0[recon::vars::Var::AltMsl as usize]).abs();
+        let dv = (o[recon::vars::Var::Tas as usize] - o0[recon::vars::Var::Tas as usize]).abs();
+        assert!(
+            dh < 1.0,
+            "altitude drift {dh} m at {cas} kt (tolerance 1 m)"
+        );
+        assert!(
+            dv < 0.1,
+            "airspeed drift {dv} m/s at {cas} kt (tolerance 0.1 m/s)"
+        );
+    }
+}
+
+/// Short period and phugoid: the modes identified from the simulated response
+/// (least-squares linear map of the sampled trajectory) match the eigenvalues of
+/// the numerically linearised model within 5 %. The commuter's short period is
+/// overdamped (JSBSim's Cmq = −50, Cmα̇ = −30 give two real roots), so its two
+/// roots are compared; the phugoid is an oscillation, compared by natural frequency
+/// and damping.
+#[test]
+fn longitudinal_modes_match_the_linearised_model() {
+    let model = model_at_weight_lb(10429.0);
+    let t = trim_airborne(&model, &level(140.0, 5000.0, 0.0, false)).unwrap();
+    let a = linear::jacobian(&model, &t.state, &t.controls, &LONGITUDINAL);
+    let eig = a.complex_eigenvalues();
+    let mut real: Vec<f64> = eig
+        .iter()
+        .filter(|l| l.im.abs() < 1e-9 && l.re < -0.5)
+        .map(|l| l.re)
+        .collect();
+    real.sort_by(f64::total_cmp);
+    assert_eq!(
+        real.len(),
+        2,
+        "two fast real short-period roots expected: {eig:?}"
+    );
+    let ph = linear::oscillatory_modes(&a);
+    assert_eq!(ph.len(), 1, "one phugoid pair expected: {eig:?}");
+    let ph = ph[0];
+
+    let run = |perturb: Vector3<f64>, seconds: f64, every: usize| {
+        let mut x = t.state;
+        x[3] += perturb.x;
+        x[5] += perturb.y;
+        x[11] += perturb.z;
+        let c0 = linear::coords_of(&t.state);
+        let mut sim = Simulation::new(&model, x, t.controls, 0.01);
+        let mut rows = Vec::new();
+        let steps = (seconds / 0.01) as usize;
+        for k in 0..=steps {
+            if k % every == 0 {
+                let c = linear::coords_of(&sim.state);
+                rows.push(
+                    LONGITUDINAL
+                        .iter()
+                        .map(|&i| c[i] - c0[i])
+                        .collect::<Vec<_>>(),
+                );
+            }
+            sim.step(&t.controls).unwrap();
+        }
+        rows
+    };
+    let close = |a: f64, b: f64| (a - b).abs() / b.abs();
+    // short period: 4 s after a 0.5 m/s w and 0.01 rad/s q disturbance, sampled at 100 Hz
+    let sp_id = linear::identified_eigenvalues(&run(Vector3::new(0.0, 0.5, 0.01), 4.0, 1), 0.01);
+    let mut sp_real: Vec<f64> = sp_id
+        .iter()
+        .filter(|l| l.im.abs() < 1e-6 && l.re < -0.5)
+        .map(|l| l.re)
+        .collect();
+    sp_real.sort_by(f64::total_cmp);
+    assert_eq!(sp_real.len(), 2, "identified short-period roots: {sp_id:?}");
+    for (id, lin) in sp_real.iter().zip(&real) {
+        assert!(
+            close(*id, *lin) < 0.05,
+            "short-period root {id} vs linearised {lin}"
+        );
+    }
+    // phugoid: 300 s after a 1 m/s u disturbance, sampled at 2 Hz
+    let ph_id = linear::identified_eigenvalues(&run(Vector3::new(1.0, 0.0, 0.0), 300.0, 50), 0.5);
+    let ph_sim = ph_id
+        .iter()
+        .filter(|l| l.im > 1e-6)
+        .map(|l| linear::Mode::of(*l))
+        .min_by(|a, b| {
+            a.natural_frequency_rad_s
+                .total_cmp(&b.natural_frequency_rad_s)
+        })
+        .expect("an identified phugoid");
+    assert!(
+        close(ph_sim.natural_frequency_rad_s, ph.natural_frequency_rad_s) < 0.05,
+        "phugoid ωn {ph_sim:?} vs {ph:?}"
+    );
+    assert!(
+        close(ph_sim.damping_ratio, ph.damping_ratio) < 0.05,
+        "phugoid ζ {ph_sim:?} vs {ph:?}"
+    );
+    // the lateral-directional model has a damped Dutch roll (sanity of the linearisation)
+    let lat = linear::oscillatory_modes(&linear::jacobian(&model, &t.state, &t.controls, &LATERAL));
+    assert!(
+        !lat.is_empty() && lat[0].damping_ratio > 0.0,
+        "Dutch roll expected and damped: {lat:?}"
+    );
+}
+
+/// A uniform steady wind: motion relative to the air mass is the same with and without it,
+/// and the ground track differs by exactly W·t.
+#[test]
+fn uniform_wind_only_translates_the_flight() {
+    // horizontal: a vertical wind would carry the air mass through the stratified atmosphere
+    let w = Vector3::new(-6.18, -3.29, 0.0);
+    let calm = model_at_weight_lb(9859.0);
+    let windy = model_with(9859.0, WindField::uniform(w));
+    let t_calm = trim_airborne(&calm, &level(100.0, 1500.0, 18.0, true)).unwrap();
+    let t_wind = trim_airborne(&windy, &level(100.0, 1500.0, 18.0, true)).unwrap();
+    // an elevator doublet makes the flight non-trivial
+    let mut a = Simulation::new(&calm, t_calm.state, t_calm.controls, 0.01);
+    let mut b = Simulation::new(&windy, t_wind.state, t_wind.controls, 0.01);
+    for k in 0..3000 {
+        let mut u = t_calm.controls;
+        if (100..200).contains(&k) {
+            u.elevator += 0.02;
+        }
+        a.step(&u).unwrap();
+        b.step(&u).unwrap();
+    }
+    let t = a.time_s;
+    let (oa, ob) = (a.outputs(), b.outputs());
+    use recon::vars::Var;
+    for v in [
+        Var::Tas,
+        Var::Alpha,
+        Var::Beta,
+        Var::Theta,
+        Var::Phi,
+        Var::Q,
+        Var::Nz,
+    ] {
+        let d = (oa[v as usize] - ob[v as usize]).abs();
+        assert!(
+            d < 1e-9 * (1.0 + oa[v as usize].abs()),
+            "{v}: {d:e} differs with a uniform wind"
+        );
+    }
+    let pa = Vector3::new(a.state[0], a.state[1], a.state[2]);
+    let pb = Vector3::new(b.state[0], b.state[1], b.state[2]);
+    let err = (pb - pa - w * t).norm();
+    assert!(
+        err < 1e-6,
+        "ground track offset differs from W·t by {err:e} m"
+    );
+}
+
+/// Left engine failure: the nose yaws toward the dead engine (r < 0) and the relative wind
+/// comes from the right (β > 0); the thrust yawing moment equals −T·y of the live engine.
+#[test]
+fn left_engine_failure_yaws_left_with_the_thrust_moment_t_y() {
+    let model = model_at_weight_lb(10429.0);
+    let t = trim_airborne(&model, &level(140.0, 5000.0, 0.0, false)).unwrap();
+    let mut u = t.controls;
+    u.engine_running[0] = false;
+    let mut sim = Simulation::new(&model, t.state, t.controls, 0.01);
+    for _ in 0..300 {
+        sim.step(&u).unwrap();
+    }
+    let o = sim.outputs();
+    use recon::vars::Var;
+    assert!(
+        o[Var::R as usize] < -0.005,
+        "yaw rate {} rad/s should be left",
+        o[Var::R as usize]
+    );
+    assert!(
+        o[Var::Beta as usize] > 0.005,
+        "sideslip {} rad should be positive",
+        o[Var::Beta as usize]
+    );
+    // after the core has spooled down (10 s) the propeller windmills
+    for _ in 0..700 {
+        sim.step(&u).unwrap();
+    }
+    let parts = model.forces(sim.time_s, &sim.state, &sim.controls);
+    let right = model.engine_positions_body()[1];
+    let t_right = parts.thrust_n[1];
+    let t_left = parts.thrust_n[0];
+    let expected = -(right.y * t_right) - model.engine_positions_body()[0].y * t_left;
+    let got = parts.thrust_moment_body.z;
+    assert!(
+        (got - expected).abs() < 1e-9 * expected.abs(),
+        "thrust yawing moment {got} vs T·y {expected}"
+    );
+    assert!(
+        t_left < 0.0,
+        "the failed engine windmills: thrust {t_left} N"
+    );
+}
+
+/// On the ground at rest the strut loads sum to the weight within 0.5 %.
+#[test]
+fn strut_loads_sum_to_the_weight_at_rest() {
+    let model = model_at_weight_lb(10429.0);
+    let mut c = Controls::default();
+    c.engine_running = [false; MAX_ENGINES];
+    c.brake_left = 1.0;
+    c.brake_right = 1.0;
+    let t = trim_on_ground(&model, 0.0, &c).unwrap();
+    let parts = model.forces(0.0, &t.state, &c);
+    let weight = model.mass.mass_kg
+        * model.env.plane.gravity_m_s2(
+            model
+                .env
+                .plane
+                .altitude_msl_m(&Vector3::new(0.0, 0.0, t.state[2])),
+        );
+    let sum: f64 = parts.gear_loads_n.iter().sum();
+    assert!(
+        (sum - weight).abs() / weight < 0.005,
+        "strut loads {sum} N vs weight {weight} N"
+    );
+    // and the nose/main split follows the lever arms (statics): nose share = x_main / (x_main - x_nose)
+    let g = model.gear_positions_body();
+    let share = g[1].x / (g[1].x - g[0].x);
+    assert!(
+        (parts.gear_loads_n[0] / sum - share).abs() < 0.02,
+        "nose share {} vs {share}",
+        parts.gear_loads_n[0] / sum
+    );
+}
+
+/// RK4: the global error of a smooth flight shrinks with order ≈ 4 when the step is halved.
+/// "Smooth": a symmetric pitch disturbance at 120 kt / 3000 ft, where airspeed, altitude and
+/// angle of attack stay inside one segment of every table (a breakpoint crossing is a kink
+/// in the derivatives and lowers the observed order).
+#[test]
+fn rk4_error_shrinks_with_order_four() {
+    let model = model_at_weight_lb(10429.0);
+    let t = trim_airborne(&model, &level(120.0, 3000.0, 0.0, false)).unwrap();
+    let mut x0 = t.state;
+    x0[11] += 0.02;
+    let fly = |dt: f64| {
+        let mut sim = Simulation::new(&model, x0, t.controls, dt);
+        let n = (8.0 / dt).round() as usize;
+        for _ in 0..n {
+            sim.step(&t.controls).unwrap();
+        }
+        sim.state
+    };
+    let reference = fly(0.000625);
+    let errs: Vec<f64> = [0.02, 0.01, 0.005]
+        .iter()
+        .map(|dt| (fly(*dt) - reference).fixed_rows::<13>(0).norm())
+        .collect();
+    for w in errs.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        assert!(
+            (3.5..4.5).contains(&order),
+            "observed order {order} from errors {errs:?}"
+        );
+    }
+}

@@ -1,1 +1,90 @@
-fn main() {}
+//! Speed of the 6-DOF model: one RK4 step of the commuter at 100 Hz (four
+//! derivative evaluations), and the real-time factor that follows from it.
+//!
+//! Run: `cargo bench --bench dynamics`. The real-time factor is printed as
+//! `real-time factor: N x` (simulated seconds per wall second, one core).
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use recon::aircraft::Aircraft;
+use recon::dynamics::atmosphere::Atmosphere;
+use recon::dynamics::earth::{Origin, TangentPlane};
+use recon::dynamics::ground::Runway;
+use recon::dynamics::trim::{TrimRequest, trim_airborne};
+use recon::dynamics::wind::WindField;
+use recon::dynamics::{Controls, Environment, Model, Simulation};
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Instant;
+
+fn model() -> Model {
+    let ac =
+        Aircraft::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/aircraft/commuter.toml"))
+            .expect("commuter loads");
+    let mass = ac.mass_properties(0.7);
+    let env = Environment::new(
+        Atmosphere::default(),
+        TangentPlane::new(Origin {
+            lat_deg: 45.72,
+            lon_deg: 16.07,
+            elevation_m: 106.0,
+        }),
+        WindField::from_direction(28.0, 7.0).pipe(WindField::uniform),
+        Runway::default(),
+    );
+    Model::new(ac, mass, env)
+}
+
+trait Pipe: Sized {
+    fn pipe<T>(self, f: impl FnOnce(Self) -> T) -> T {
+        f(self)
+    }
+}
+impl<T> Pipe for T {}
+
+fn bench(c: &mut Criterion) {
+    let model = model();
+    let mut config = Controls::default();
+    config.flap = 18f64.to_radians();
+    config.engine_running[2] = false;
+    config.engine_running[3] = false;
+    let mut req = TrimRequest::level(51.44, 567.0, config);
+    req.gamma_rad = -3f64.to_radians();
+    let trim = trim_airborne(&model, &req).expect("trim");
+    c.bench_function("rk4_step_100hz", |b| {
+        let mut sim = Simulation::new(&model, trim.state, trim.controls, 0.01);
+        b.iter(|| {
+            if sim.step(black_box(&trim.controls)).is_err() {
+                sim = Simulation::new(&model, trim.state, trim.controls, 0.01);
+            }
+        })
+    });
+    c.bench_function("derivatives", |b| {
+        b.iter(|| {
+            model.derivatives(
+                0.0,
+                black_box(&trim.state),
+                black_box(&trim.controls),
+                None,
+                None,
+            )
+        })
+    });
+    // one long run: 600 s of flight, reported as a real-time factor
+    let started = Instant::now();
+    let mut sim = Simulation::new(&model, trim.state, trim.controls, 0.01);
+    for _ in 0..60_000 {
+        if sim.step(&trim.controls).is_err() {
+            break;
+        }
+    }
+    let wall = started.elapsed().as_secs_f64();
+    println!(
+        "real-time factor: {:.0} x ({:.1} s simulated in {:.4} s wall, 100 Hz RK4, one core)",
+        sim.time_s / wall,
+        sim.time_s,
+        wall
+    );
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

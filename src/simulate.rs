@@ -179,6 +179,8 @@ pub fn initial_state(
                 alpha_rad: *alpha_rad,
                 beta_rad: 0.0,
                 theta_rad: *pitch_rad,
+                phi_rad: request.bank_rad,
+                gamma_rad: *pitch_rad - *alpha_rad,
                 tas_m_s: tas,
                 residual: f64::NAN,
                 iterations: 0,

@@ -22,7 +22,7 @@ fn quat(x: &StateVec) -> [f64; 4] {
 fn torque_free_rigid_body_conserves_momentum_and_energy() {
     let mut ac = commuter();
     ac.aero.axes = Default::default();
-    let zero = Table::new_1d(vec![0.0, 1.0], vec![0.0, 0.0]).unwrap();
+    let zero = Table::new(vec![vec![0.0, 1.0], vec![0.0, 1.0]], vec![0.0; 4]).unwrap();
     for e in &mut ac.engines {
         e.thrust_n = Table::new(
             vec![vec![0.0, 1.0], vec![0.0, 1.0], vec![0.0, 1.0]],

@@ -118,6 +118,9 @@ pub struct Term {
     pub value: f64,
     pub factors: Vec<usize>,
     pub table: Option<(Table, [usize; 3])>,
+    /// For a one-argument table: its value where the argument is zero (rain, say),
+    /// so that the common case costs no lookup.
+    table_at_zero: f64,
 }
 
 impl Term {
@@ -127,10 +130,23 @@ impl Term {
         for &f in &self.factors {
             c *= inputs[f];
         }
-        if let Some((table, args)) = &self.table {
-            c *= table.eval(&[inputs[args[0]], inputs[args[1]], inputs[args[2]]]);
+        if c == 0.0 {
+            return 0.0;
         }
-        c
+        match &self.table {
+            None => c,
+            Some((table, args)) if table.arity() == 1 => {
+                let x = inputs[args[0]];
+                c * if x == 0.0 {
+                    self.table_at_zero
+                } else {
+                    table.eval_1d(x)
+                }
+            }
+            Some((table, args)) => {
+                c * table.eval(&[inputs[args[0]], inputs[args[1]], inputs[args[2]]])
+            }
+        }
     }
 
     fn uses(&self, input: AeroInput) -> bool {
@@ -215,12 +231,18 @@ impl AeroModel {
                 if !t.value.is_finite() {
                     return Err((format!("{key}.value"), "value must be finite".into()));
                 }
+                if t.value == 0.0 {
+                    // a zero term contributes nothing: validated above, not evaluated
+                    continue;
+                }
+                let table_at_zero = table.as_ref().map_or(0.0, |(tb, _)| tb.eval(&[0.0; 3]));
                 axes[axis].push(Term {
                     name: t.name.clone(),
                     source: t.source.clone(),
                     value: t.value,
                     factors,
                     table,
+                    table_at_zero,
                 });
             }
         }

@@ -146,7 +146,7 @@ pub struct EngineDef {
     pub thrust_n: TableDef,
     /// Reverse thrust, N (negative), of args `power` (0 … 1 of the reverse range), `tas`.
     pub reverse_thrust_n: TableDef,
-    /// Thrust of the failed (windmilling) engine, N (negative), of arg `tas`.
+    /// Thrust of the failed (windmilling) engine, N (negative), of args `tas`, `pressure_altitude`.
     pub windmill_thrust_n: TableDef,
 }
 
@@ -404,7 +404,7 @@ impl Aircraft {
                 windmill_thrust_n: engine_table(
                     &key("windmill_thrust_n"),
                     &e.windmill_thrust_n,
-                    &["tas"],
+                    &["tas", "pressure_altitude"],
                 )?,
             });
         }

@@ -50,6 +50,8 @@ pub enum TableError {
 pub struct Table {
     breakpoints: Vec<Vec<f64>>,
     values: Vec<f64>,
+    /// Breakpoint counts per argument (0 for unused arguments).
+    dims: [usize; 3],
 }
 
 impl Table {
@@ -85,9 +87,14 @@ impl Table {
         if let Some(index) = values.iter().position(|v| !v.is_finite()) {
             return Err(TableError::NotFinite { index });
         }
+        let mut dims = [0; 3];
+        for (k, b) in breakpoints.iter().enumerate() {
+            dims[k] = b.len();
+        }
         Ok(Table {
             breakpoints,
             values,
+            dims,
         })
     }
 
@@ -107,12 +114,10 @@ impl Table {
     }
 
     /// Interpolated value at `x` (only the first `arity()` entries are read).
+    #[inline]
     pub fn eval(&self, x: &[f64; 3]) -> f64 {
         match self.breakpoints.len() {
-            1 => {
-                let (i, f) = locate(&self.breakpoints[0], x[0]);
-                lerp(self.values[i], self.at1(i + 1), f)
-            }
+            1 => self.eval_1d(x[0]),
             2 => {
                 let n1 = self.breakpoints[1].len();
                 let (i, fi) = locate(&self.breakpoints[0], x[0]);
@@ -165,8 +170,15 @@ impl Table {
         (lerp(a, b, f), slope)
     }
 
-    fn at1(&self, i: usize) -> f64 {
-        self.values[i.min(self.values.len() - 1)]
+    /// Value of a one-argument table (the common case: a fast path).
+    #[inline]
+    pub fn eval_1d(&self, x: f64) -> f64 {
+        let bps = &self.breakpoints[0];
+        if self.dims[0] == 1 {
+            return self.values[0];
+        }
+        let (i, f) = locate(bps, x);
+        lerp(self.values[i], self.values[i + 1], f)
     }
 }
 
@@ -175,6 +187,7 @@ fn lerp(a: f64, b: f64, f: f64) -> f64 {
 }
 
 /// Lower index and fraction for `x` in increasing `bps`, clamped to [0, 1].
+#[inline(always)]
 fn locate(bps: &[f64], x: f64) -> (usize, f64) {
     let n = bps.len();
     if n == 1 || x.is_nan() || x <= bps[0] {
@@ -184,10 +197,15 @@ fn locate(bps: &[f64], x: f64) -> (usize, f64) {
         return (n - 2, 1.0);
     }
     // small tables: a linear scan beats a binary search
-    let mut i = 0;
-    while bps[i + 1] < x {
-        i += 1;
-    }
+    let i = if n <= 8 {
+        let mut i = 0;
+        while bps[i + 1] < x {
+            i += 1;
+        }
+        i
+    } else {
+        bps.partition_point(|b| *b < x) - 1
+    };
     (i, (x - bps[i]) / (bps[i + 1] - bps[i]))
 }
 

@@ -68,6 +68,23 @@ pub fn geopotential_m(h_geometric_m: f64) -> f64 {
 }
 
 impl Atmosphere {
+    /// True for the standard atmosphere (no offsets): then pressure altitude is the
+    /// geopotential height itself.
+    #[inline]
+    pub fn is_standard(&self) -> bool {
+        self.delta_t_k == 0.0 && self.sea_level_pressure_pa == P0_PA
+    }
+
+    /// ISA pressure altitude at geometric height `h_m` (m), given the static pressure there.
+    #[inline]
+    pub fn pressure_altitude_at(&self, h_m: f64, pressure_pa: f64) -> f64 {
+        if self.is_standard() {
+            geopotential_m(h_m)
+        } else {
+            pressure_altitude_m(pressure_pa)
+        }
+    }
+
     /// Air at geometric height `h_m` above MSL.
     pub fn at(&self, h_m: f64) -> AirState {
         let hg = geopotential_m(h_m);

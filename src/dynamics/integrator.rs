@@ -52,6 +52,8 @@ pub struct Simulation<'m> {
     /// Actual control positions (after the actuators).
     pub controls: Controls,
     steps: u64,
+    /// The guarded variables' limits in SI (looked up once, not per step).
+    guard_limits: [(f64, f64); GUARDED.len()],
 }
 
 #[inline]
@@ -111,7 +113,17 @@ pub fn clamp_controls(c: &Controls, limits: &ControlLimits) -> Controls {
 
 impl<'m> Simulation<'m> {
     pub fn new(model: &'m Model, state: StateVec, controls: Controls, dt_s: f64) -> Simulation<'m> {
+        let guard_limits = GUARDED.map(|(var, factor)| {
+            let (lo, hi) = var.range_si();
+            let (lo, hi) = if lo < 0.0 {
+                (lo * factor, hi * factor)
+            } else {
+                (lo, hi * factor)
+            };
+            if var == Var::U { (-hi, hi) } else { (lo, hi) }
+        });
         Simulation {
+            guard_limits,
             model,
             time_s: 0.0,
             dt_s,
@@ -173,14 +185,7 @@ impl<'m> Simulation<'m> {
             x[ix::RATES + 2],
             height,
         ];
-        for ((var, factor), value) in GUARDED.iter().zip(values) {
-            let (lo, hi) = var.range_si();
-            let (lo, hi) = if lo < 0.0 {
-                (lo * factor, hi * factor)
-            } else {
-                (lo, hi * factor)
-            };
-            let (lo, hi) = if *var == Var::U { (-hi, hi) } else { (lo, hi) };
+        for (((var, _), value), (lo, hi)) in GUARDED.iter().zip(values).zip(self.guard_limits) {
             if value < lo || value > hi {
                 let spec = var.spec();
                 return Err(Divergence::OutOfLimits {

@@ -245,10 +245,17 @@ impl Model {
         let beta = (vel_air_b.y / v_safe).clamp(-1.0, 1.0).asin();
         let qbar = 0.5 * air.density_kg_m3 * tas * tas;
         let mach = tas / air.speed_of_sound_m_s;
-        let hp = atmosphere::pressure_altitude_m(air.pressure_pa);
+        let hp = self
+            .env
+            .atmosphere
+            .pressure_altitude_at(h_msl, air.pressure_pa);
         // wind-induced rotation of the air mass, body axes (Etkin §13)
-        let grad_b = r_bn * wind.gradient_ned * r_nb;
-        let omega_wind = Vector3::new(grad_b[(2, 1)], -grad_b[(2, 0)], grad_b[(1, 0)]);
+        let omega_wind = if self.env.wind.has_spatial_gradient() {
+            let grad_b = r_bn * wind.gradient_ned * r_nb;
+            Vector3::new(grad_b[(2, 1)], -grad_b[(2, 0)], grad_b[(1, 0)])
+        } else {
+            Vector3::zeros()
+        };
         let omega_air = omega - omega_wind;
 
         // ground
@@ -278,8 +285,7 @@ impl Model {
         inp[AeroInput::RHat as usize] = omega_air.z * b / (2.0 * v_safe);
         inp[AeroInput::HeightOverSpan as usize] = (arp_height / b).max(0.0);
         inp[AeroInput::Rain as usize] = u.rain;
-        let (phi_now, _, _) = euler_from_dcm(&r_nb);
-        inp[AeroInput::Phi as usize] = phi_now;
+        inp[AeroInput::Phi as usize] = r_nb[(2, 1)].atan2(r_nb[(2, 2)]);
 
         // wind → body rotation for aerodynamic forces (wind axes: -D, Y, -L)
         let (sa, ca) = alpha.sin_cos();

@@ -38,7 +38,9 @@ pub fn thrust_n(
 ) -> f64 {
     if !running {
         // spooling down: blend the remaining core power with the windmilling propeller
-        let windmill = engine.windmill_thrust_n.eval(&[tas_m_s, 0.0, 0.0]);
+        let windmill = engine
+            .windmill_thrust_n
+            .eval(&[tas_m_s, pressure_alt_m, 0.0]);
         let residual = engine
             .thrust_n
             .eval(&[power.max(0.0), tas_m_s, pressure_alt_m]);

@@ -42,6 +42,34 @@ pub struct TrimRequest {
     /// Configuration and failures: flap, gear, spoiler, airbrake, rain and
     /// `engine_running` are taken from here; the rest is solved.
     pub config: Controls,
+    /// True: a non-zero bank is a coordinated turn. False: straight flight with a
+    /// bank (e.g. into the live engine with one failed).
+    pub coordinated_turn: bool,
+    /// A fixed power lever: the flight-path angle is solved instead (e.g. the
+    /// best climb at maximum power, or the glide at idle).
+    pub fixed_lever: Option<f64>,
+    /// A fixed rudder (rad): the bank angle is solved instead (e.g. full rudder
+    /// with an engine failed).
+    pub fixed_rudder_rad: Option<f64>,
+}
+
+impl TrimRequest {
+    /// Straight and level flight at a calibrated airspeed and altitude, in a configuration.
+    pub fn level(cas_m_s: f64, altitude_msl_m: f64, config: Controls) -> TrimRequest {
+        TrimRequest {
+            airspeed: Airspeed::Cas(cas_m_s),
+            altitude_msl_m,
+            gamma_rad: 0.0,
+            bank_rad: 0.0,
+            heading_rad: 0.0,
+            north_m: 0.0,
+            east_m: 0.0,
+            config,
+            coordinated_turn: true,
+            fixed_lever: None,
+            fixed_rudder_rad: None,
+        }
+    }
 }
 
 /// A solved trim.
@@ -52,6 +80,9 @@ pub struct Trim {
     pub alpha_rad: f64,
     pub beta_rad: f64,
     pub theta_rad: f64,
+    pub phi_rad: f64,
+    /// Flight-path angle through the air mass, rad.
+    pub gamma_rad: f64,
     pub tas_m_s: f64,
     /// Largest absolute residual (m/s², rad/s², rad).
     pub residual: f64,
@@ -92,7 +123,11 @@ impl Airborne<'_> {
         let mut u = self.req.config;
         u.elevator = z[3];
         u.aileron = z[4];
-        u.rudder = z[5];
+        let (rudder, phi) = match self.req.fixed_rudder_rad {
+            Some(r) => (r, z[5]),
+            None => (z[5], self.req.bank_rad),
+        };
+        u.rudder = rudder;
         let mut spool = [0.0; MAX_ENGINES];
         for k in 0..self.model.n_engines() {
             u.throttle[k] = z[6];
@@ -104,10 +139,13 @@ impl Airborne<'_> {
             beta.sin(),
             alpha.sin() * beta.cos(),
         ) * v;
-        let phi = self.req.bank_rad;
         let psi = self.req.heading_rad;
         let g = self.model.env.plane.gravity_m_s2(self.req.altitude_msl_m);
-        let turn_rate = g * phi.tan() / v;
+        let turn_rate = if self.req.coordinated_turn {
+            g * phi.tan() / v
+        } else {
+            0.0
+        };
         let rates = Vector3::new(
             -theta.sin(),
             phi.sin() * theta.cos(),
@@ -128,7 +166,17 @@ impl Airborne<'_> {
     fn residual(&self, z: &Unknowns) -> Unknowns {
         let (x, u) = self.build(z);
         let dx = self.model.derivatives(0.0, &x, &u, None, None);
-        // the flight-path angle through the air mass
+        // accelerations: for a turn, the body-axis velocity rates vanish in steady state;
+        // then either the flight-path angle or the fixed lever
+        let last = match self.req.fixed_lever {
+            Some(lever) => z[6] - lever,
+            None => self.gamma(&x) - self.req.gamma_rad,
+        };
+        Unknowns::from([dx[3], dx[4], dx[5], dx[10], dx[11], dx[12], last])
+    }
+
+    /// The flight-path angle through the air mass of a state.
+    fn gamma(&self, x: &StateVec) -> f64 {
         let r_nb = super::model::ned_from_body(&[x[6], x[7], x[8], x[9]]);
         let wind = self
             .model
@@ -136,18 +184,8 @@ impl Airborne<'_> {
             .wind
             .sample(0.0, &Vector3::new(x[0], x[1], x[2]))
             .velocity_ned;
-        let vel_air_ned = r_nb * Vector3::new(x[3], x[4], x[5]) - wind;
-        let gamma = (-vel_air_ned.z).atan2((vel_air_ned.x.powi(2) + vel_air_ned.y.powi(2)).sqrt());
-        // accelerations: for a turn, the body-axis velocity rates vanish in steady state
-        Unknowns::from([
-            dx[3],
-            dx[4],
-            dx[5],
-            dx[10],
-            dx[11],
-            dx[12],
-            gamma - self.req.gamma_rad,
-        ])
+        let v = r_nb * Vector3::new(x[3], x[4], x[5]) - wind;
+        (-v.z).atan2((v.x * v.x + v.y * v.y).sqrt())
     }
 }
 
@@ -233,17 +271,24 @@ pub fn trim_airborne(model: &Model, req: &TrimRequest) -> Result<Trim, TrimError
         Airspeed::Cas(v) => atmosphere::tas_from_cas(v, &air),
     };
     let problem = Airborne { model, req, tas };
-    let z0 = Unknowns::from([0.05, 0.0, 0.05 + req.gamma_rad, 0.0, 0.0, 0.0, 0.5]);
+    let slot5 = if req.fixed_rudder_rad.is_some() {
+        req.bank_rad
+    } else {
+        0.0
+    };
+    let slot6 = req.fixed_lever.unwrap_or(0.5);
+    let z0 = Unknowns::from([0.05, 0.0, 0.05 + req.gamma_rad, 0.0, 0.0, slot5, slot6]);
     let steps = Unknowns::from([1e-6; N]);
     // trust region: 3 deg of angles, 5 deg of surfaces, 20 % of lever per iteration
     let max_step = Unknowns::from([0.05, 0.05, 0.05, 0.09, 0.09, 0.09, 0.2]);
     let (z, residual, iterations) =
         newton(|z| problem.residual(z), z0, &steps, &max_step, 100, 1e-9)?;
     let limits = &model.aircraft.controls;
+    let (state, controls) = problem.build(&z);
     for (name, value, lim) in [
         ("elevator", z[3], &limits.elevator),
         ("aileron", z[4], &limits.aileron),
-        ("rudder", z[5], &limits.rudder),
+        ("rudder", controls.rudder, &limits.rudder),
         ("power lever", z[6], &limits.throttle),
     ] {
         if value < lim.min - 1e-9 || value > lim.max + 1e-9 {
@@ -255,13 +300,15 @@ pub fn trim_airborne(model: &Model, req: &TrimRequest) -> Result<Trim, TrimError
             });
         }
     }
-    let (state, controls) = problem.build(&z);
+    let phi_rad = req.fixed_rudder_rad.map_or(req.bank_rad, |_| z[5]);
     Ok(Trim {
+        gamma_rad: problem.gamma(&state),
         state,
         controls,
         alpha_rad: z[0],
         beta_rad: z[1],
         theta_rad: z[2],
+        phi_rad,
         tas_m_s: tas,
         residual,
         iterations,
@@ -341,6 +388,8 @@ pub fn trim_on_ground(
         alpha_rad: 0.0,
         beta_rad: 0.0,
         theta_rad: z[1],
+        phi_rad: z[2],
+        gamma_rad: 0.0,
         tas_m_s: 0.0,
         residual,
         iterations,

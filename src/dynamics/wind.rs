@@ -78,6 +78,12 @@ impl WindField {
         }
     }
 
+    /// Whether any component varies in space (else the gradient is zero).
+    #[inline]
+    pub fn has_spatial_gradient(&self) -> bool {
+        self.components.iter().any(|c| matches!(c, WindComponent::Profile { argument, .. } if *argument != ProfileArgument::Time))
+    }
+
     /// The wind from a direction (true, deg) at a speed (m/s), as NED velocity: from 270° blows east.
     pub fn from_direction(from_deg: f64, speed_m_s: f64) -> Vector3<f64> {
         let d = from_deg.to_radians();

@@ -478,6 +478,9 @@ impl Case {
                 north_m: length("initial.north", &ini.north)?,
                 east_m: length("initial.east", &ini.east)?,
                 config,
+                coordinated_turn: true,
+                fixed_lever: None,
+                fixed_rudder_rad: None,
             })
         };
         let initial = match ini.mode.as_str() {

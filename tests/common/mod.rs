@@ -5,7 +5,7 @@ use recon::aircraft::Aircraft;
 use recon::dynamics::atmosphere::Atmosphere;
 use recon::dynamics::earth::{Origin, TangentPlane};
 use recon::dynamics::ground::Runway;
-use recon::dynamics::trim::{Airspeed, TrimRequest};
+use recon::dynamics::trim::TrimRequest;
 use recon::dynamics::wind::WindField;
 use recon::dynamics::{Controls, Environment, Model};
 use recon::units::{deg, ft, kt, lb};
@@ -39,6 +39,18 @@ pub fn model_at_weight_lb(weight_lb: f64) -> Model {
     model_with(weight_lb, WindField::calm())
 }
 
+/// The commuter with the terrain 3 km below sea level: figures "at sea level" out of ground
+/// effect, as in the JSBSim reference (whose L410 has no ground effect).
+pub fn model_airborne(weight_lb: f64) -> Model {
+    let mut m = model_at_weight_lb(weight_lb);
+    let origin = Origin {
+        elevation_m: -3000.0,
+        ..m.env.plane.origin
+    };
+    m.env.plane = TangentPlane::new(origin);
+    m
+}
+
 pub fn model_with(weight_lb: f64, wind: WindField) -> Model {
     let ac = commuter();
     let f = ac.fuel_fraction_for_mass(lb(weight_lb));
@@ -53,16 +65,7 @@ pub fn level(cas_kt: f64, alt_ft: f64, flap_deg: f64, gear_down: bool) -> TrimRe
     config.gear = if gear_down { 1.0 } else { 0.0 };
     config.engine_running[2] = false;
     config.engine_running[3] = false;
-    TrimRequest {
-        airspeed: Airspeed::Cas(kt(cas_kt)),
-        altitude_msl_m: ft(alt_ft),
-        gamma_rad: 0.0,
-        bank_rad: 0.0,
-        heading_rad: 0.0,
-        north_m: 0.0,
-        east_m: 0.0,
-        config,
-    }
+    TrimRequest::level(kt(cas_kt), ft(alt_ft), config)
 }
 
 /// The Python with jsbsim installed (made by tests/run.sh), or RECON_PYTHON.

@@ -720,9 +720,11 @@ def step_times(ts, ys, y0, y1):
 
 def cmd_thrust_table(args):
     t0 = time.time()
-    throttles = [round(0.1 * k, 1) for k in range(11)]
-    tas_list = [0.0, 20.0, 40.0, 60.0, 80.0, 100.0]
-    alts = [0.0, 1500.0, 3000.0, 4500.0]
+    # Fine grid: at full power the IELU torque limiter makes thrust peak sharply
+    # between 60 and 80 m/s, which a 20 m/s grid misses (6 % at 72 m/s).
+    throttles = [round(0.05 * k, 2) for k in range(21)]
+    tas_list = [5.0 * k for k in range(25)]
+    alts = [0.0, 750.0, 1500.0, 2250.0, 3000.0, 4500.0]
     E = 0  # engine under test (both engines run identically; engine 1 mirrored)
     grid = {k: [] for k in ("thrust_n", "prop_torque_ftlb", "torque_pct_of_1751",
                             "n1_pct", "prop_rpm", "shaft_power_hp", "blade_angle_deg",
@@ -781,24 +783,30 @@ def cmd_thrust_table(args):
         }
 
     # Windmilling (fuel cut off, prop governed at 2080 rpm -> fine pitch) and
-    # feathered, sea level, at each TAS.
-    wind = {"tas_m_s": tas_list, "windmill": [], "feathered": []}
-    for tas in tas_list:
-        fdm = frozen_engine_fdm(0.0, tas)
-        run_until_steady(fdm, E)
-        fdm["propulsion/active_engine"] = E
-        fdm["propulsion/cutoff_cmd"] = 1
-        fdm["propulsion/active_engine"] = -1
-        run_until_steady(fdm, E, t_min=20.0, t_max=120.0, tol_lbs=0.01)
-        wind["windmill"].append(table_point(fdm, E))
-        fdm[f"fcs/feather-cmd-norm[{E}]"] = 1.0
-        run_until_steady(fdm, E, t_min=20.0, t_max=120.0, tol_lbs=0.01)
-        wind["feathered"].append(table_point(fdm, E))
+    # feathered, at each TAS (every 10 m/s) and altitude: windmill[alt][tas].
+    wind_tas = [10.0 * k for k in range(13)]
+    wind = {"tas_m_s": wind_tas, "pressure_altitude_m": alts, "windmill": [], "feathered": []}
+    for hp in alts:
+        wrow, frow = [], []
+        for tas in wind_tas:
+            fdm = frozen_engine_fdm(hp, tas)
+            run_until_steady(fdm, E)
+            fdm["propulsion/active_engine"] = E
+            fdm["propulsion/cutoff_cmd"] = 1
+            fdm["propulsion/active_engine"] = -1
+            run_until_steady(fdm, E, t_min=20.0, t_max=120.0, tol_lbs=0.01)
+            wrow.append(table_point(fdm, E))
+            fdm[f"fcs/feather-cmd-norm[{E}]"] = 1.0
+            run_until_steady(fdm, E, t_min=20.0, t_max=120.0, tol_lbs=0.01)
+            frow.append(table_point(fdm, E))
+        wind["windmill"].append(wrow)
+        wind["feathered"].append(frow)
 
     # Reverse: FGTurboProp's 'propulsion/engine[i]/reverser' (the FCS's
     # /controls/engines/engine[i]/reverser only drives a warning light).
-    rev = {"tas_m_s": tas_list, "throttle": [0.0, 0.3, 0.64, 0.8, 1.0], "points": []}
-    for tas in tas_list:
+    rev_tas = [10.0 * k for k in range(11)]
+    rev = {"tas_m_s": rev_tas, "throttle": [0.0, 0.3, 0.64, 0.8, 1.0], "points": []}
+    for tas in rev_tas:
         fdm = frozen_engine_fdm(0.0, tas)
         fdm[f"propulsion/engine[{E}]/reverser"] = 1
         row = []
@@ -829,7 +837,7 @@ def cmd_thrust_table(args):
         "ielu_limit_cycle_points": notes_conv,
         "grid": grid,
         "spool_sl_50m_s": spool,
-        "cutoff_sl": wind,
+        "cutoff": wind,
         "reverse_sl": rev,
         "wall_time_s": round(time.time() - t0, 2),
     }

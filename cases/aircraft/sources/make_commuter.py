@@ -288,8 +288,10 @@ def main():
     fwd_vals = [grid[a][i][p] for p in range(len(thr)) for i in range(len(tases)) for a in range(len(alts))]
     rev = thrust["reverse_sl"]
     rev_vals = [rev["points"][i][p]["thrust_n"] for p in range(len(rev["throttle"])) for i in range(len(rev["tas_m_s"]))]
-    wind_tas = thrust["cutoff_sl"]["tas_m_s"]
-    wind_vals = [p["thrust_n"] for p in thrust["cutoff_sl"]["windmill"]]
+    cutoff = thrust["cutoff"]
+    wind_tas = cutoff["tas_m_s"]
+    wind_alts = cutoff["pressure_altitude_m"]
+    wind_vals = [cutoff["windmill"][a][i]["thrust_n"] for i in range(len(wind_tas)) for a in range(len(wind_alts))]
     up = thrust["spool_sl_50m_s"]["up_0.2_to_1.0"]["thrust"]["t63_s"]
     down = thrust["spool_sl_50m_s"]["down_1.0_to_0.2"]["thrust"]["t63_s"]
     for k, eng in enumerate(root.find("propulsion").findall("engine")):
@@ -316,9 +318,10 @@ def main():
             f'breakpoints = [[{", ".join(fmt(x) for x in rev["throttle"])}], [{", ".join(fmt(x) for x in rev["tas_m_s"])}]], '
             f'values = [{", ".join(fmt(round(v, 1)) for v in rev_vals)}] }}'
         )
-        w("# [JT] fuel cut off, propeller governed (not feathered), sea level")
+        w("# [JT] fuel cut off, propeller governed (not feathered, windmilling)")
         w(
-            f'windmill_thrust_n = {{ args = ["tas"], units = ["m/s"], breakpoints = [[{", ".join(fmt(x) for x in wind_tas)}]], '
+            f'windmill_thrust_n = {{ args = ["tas", "pressure_altitude"], units = ["m/s", "m"], '
+            f'breakpoints = [[{", ".join(fmt(x) for x in wind_tas)}], [{", ".join(fmt(x) for x in wind_alts)}]], '
             f'values = [{", ".join(fmt(round(v, 1)) for v in wind_vals)}] }}'
         )
     # gear

@@ -1,0 +1,46 @@
+//! Runs 20 s of the commuter at 100 Hz (2000 RK4 steps): a fixed workload for
+//! instruction-count profiling, e.g. `valgrind --tool=callgrind target/release/examples/profile_step`.
+use recon::aircraft::Aircraft;
+use recon::dynamics::atmosphere::Atmosphere;
+use recon::dynamics::earth::{Origin, TangentPlane};
+use recon::dynamics::ground::Runway;
+use recon::dynamics::trim::{TrimRequest, trim_airborne};
+use recon::dynamics::wind::WindField;
+use recon::dynamics::{Controls, Environment, Model, Simulation};
+use std::path::Path;
+
+fn main() {
+    let ac =
+        Aircraft::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/aircraft/commuter.toml"))
+            .expect("loads");
+    let mass = ac.mass_properties(0.7);
+    let env = Environment::new(
+        Atmosphere::default(),
+        TangentPlane::new(Origin {
+            lat_deg: 45.72,
+            lon_deg: 16.07,
+            elevation_m: 106.0,
+        }),
+        WindField::uniform(WindField::from_direction(28.0, 7.0)),
+        Runway::default(),
+    );
+    let model = Model::new(ac, mass, env);
+    let mut config = Controls::default();
+    config.flap = 18f64.to_radians();
+    config.engine_running[2] = false;
+    config.engine_running[3] = false;
+    let mut req = TrimRequest::level(51.44, 567.0, config);
+    req.gamma_rad = -3f64.to_radians();
+    let trim = trim_airborne(&model, &req).expect("trim");
+    let mut sim = Simulation::new(&model, trim.state, trim.controls, 0.01);
+    let steps: usize = std::env::var("STEPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2000);
+    for _ in 0..steps {
+        if sim.step(&trim.controls).is_err() {
+            break;
+        }
+    }
+    println!("{}", sim.state[0]);
+}

@@ -25,10 +25,11 @@ fn main() {
         Runway::default(),
     );
     let model = Model::new(ac, mass, env);
-    let mut config = Controls::default();
-    config.flap = 18f64.to_radians();
-    config.engine_running[2] = false;
-    config.engine_running[3] = false;
+    let config = Controls {
+        flap: 18f64.to_radians(),
+        engine_running: [true, true, false, false],
+        ..Controls::default()
+    };
     let mut req = TrimRequest::level(51.44, 567.0, config);
     req.gamma_rad = -3f64.to_radians();
     let trim = trim_airborne(&model, &req).expect("trim");

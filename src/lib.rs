@@ -1,3 +1,7 @@
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 //! `recon`: reconstruct flight accidents from flight-recorder logs and explore
 //! the "what-if" neighborhood around them.
 //!

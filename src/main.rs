@@ -1,3 +1,7 @@
+#![cfg_attr(
+    not(test),
+    deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 //! The `recon` command line. Each subcommand reads plain files and writes
 //! plain files, so any stage can be rerun alone. Exit codes: 0 ok, 1 the run
 //! found a problem (e.g. the simulation diverged), 2 bad input or usage.

@@ -168,10 +168,7 @@ pub fn initial_state(
             let wind = model.env.wind.sample(0.0, &pos).velocity_ned;
             let vel = vel_air + r_nb.transpose() * wind;
             let c = request.config;
-            let mut spool = [0.0; crate::aircraft::MAX_ENGINES];
-            for k in 0..model.n_engines() {
-                spool[k] = c.throttle[k].abs();
-            }
+            let spool = crate::dynamics::model::steady_spool(&c, model.n_engines());
             let x = state_from(pos, vel, euler, Vector3::zeros(), spool);
             let t = Trim {
                 state: x,
@@ -276,7 +273,7 @@ pub fn run(case: &Case) -> Result<(Flight, RunSummary), SimError> {
                 unit: v.spec().unit,
                 min,
                 max,
-                last: col.last().unwrap_or(f64::NAN),
+                last: flight.rows.last().map_or(f64::NAN, |r| v.display(r[j])),
             }
         })
         .collect();

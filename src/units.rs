@@ -500,7 +500,7 @@ mod tests {
             (2080.0, "rpm", "rad/s", 217.817_2),
             (15.0, "degC", "K", 288.15),
             (59.0, "degF", "degC", 15.0),
-            (1.0, "nmi", "ft", 6076.115_49),
+            (1.0, "nmi", "ft", 6_076.115_49),
         ];
         for (value, from, to, expected) in cases {
             let got = convert(value, from, to).unwrap();

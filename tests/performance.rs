@@ -125,12 +125,14 @@ fn takeoff_ground_roll() {
     let r = reference();
     let t_ref = &r["takeoff"];
     let model = model_at_weight_lb(f(t_ref, &["weight_lbs"]));
-    let mut c = Controls::default();
-    c.flap = deg(f(t_ref, &["flaps_deg"]));
-    c.throttle = [f(t_ref, &["throttle"]); MAX_ENGINES];
-    c.engine_running = [true, true, false, false];
-    c.brake_left = 1.0;
-    c.brake_right = 1.0;
+    let c = Controls {
+        flap: deg(f(t_ref, &["flaps_deg"])),
+        throttle: [f(t_ref, &["throttle"]); MAX_ENGINES],
+        engine_running: [true, true, false, false],
+        brake_left: 1.0,
+        brake_right: 1.0,
+        ..Controls::default()
+    };
     let ground = trim_on_ground(&model, 0.0, &c).unwrap();
     let mut u = c;
     u.brake_left = 0.0;

@@ -299,10 +299,12 @@ fn left_engine_failure_yaws_left_with_the_thrust_moment_t_y() {
 #[test]
 fn strut_loads_sum_to_the_weight_at_rest() {
     let model = model_at_weight_lb(10429.0);
-    let mut c = Controls::default();
-    c.engine_running = [false; MAX_ENGINES];
-    c.brake_left = 1.0;
-    c.brake_right = 1.0;
+    let c = Controls {
+        engine_running: [false; MAX_ENGINES],
+        brake_left: 1.0,
+        brake_right: 1.0,
+        ..Controls::default()
+    };
     let t = trim_on_ground(&model, 0.0, &c).unwrap();
     let parts = model.forces(0.0, &t.state, &c);
     let weight = model.mass.mass_kg

@@ -230,11 +230,12 @@ mod tests {
         let v = kt(150.0);
         let m = v / sl.speed_of_sound_m_s;
         assert!((cas_from_mach(m, sl.pressure_pa) - v).abs() < 1e-9);
-        // 150 kt CAS at 10,000 ft ISA is 172.7 kt TAS (E6-B / standard tables: 172–173 kt)
+        // 150 kt CAS at 10,000 ft ISA: the standard CAS–EAS compressibility chart gives
+        // EAS ≈ 149.6 kt, and ICAO Doc 7488's density ratio σ = 0.7385 gives TAS = EAS/√σ ≈ 174.1 kt
         let air = atm.at(geometric_from_geopotential(ft(10_000.0)));
         let tas = tas_from_cas(v, &air);
         assert!(
-            (crate::units::to_kt(tas) - 172.7).abs() < 0.5,
+            (crate::units::to_kt(tas) - 174.1).abs() < 0.3,
             "tas {}",
             crate::units::to_kt(tas)
         );

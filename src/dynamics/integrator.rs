@@ -52,6 +52,7 @@ pub struct Simulation<'m> {
     /// Actual control positions (after the actuators).
     pub controls: Controls,
     steps: u64,
+    start_s: f64,
     /// The guarded variables' limits in SI (looked up once, not per step).
     guard_limits: [(f64, f64); GUARDED.len()],
 }
@@ -130,6 +131,7 @@ impl<'m> Simulation<'m> {
             state,
             controls: clamp_controls(&controls, &model.aircraft.controls),
             steps: 0,
+            start_s: 0.0,
         }
     }
 
@@ -153,7 +155,8 @@ impl<'m> Simulation<'m> {
         let mut next = x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
         normalize_quaternion(&mut next);
         self.steps += 1;
-        self.time_s = t + dt;
+        // time from the step count: no drift from summing dt
+        self.time_s = self.start_s + self.steps as f64 * dt;
         if let Some(index) = (0..N_STATE).find(|&i| !next[i].is_finite()) {
             self.state = next;
             return Err(Divergence::NonFinite {

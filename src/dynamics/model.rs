@@ -600,6 +600,15 @@ impl Model {
     }
 }
 
+/// The spool states of engines running steadily at the controls' lever positions.
+pub fn steady_spool(u: &Controls, n_engines: usize) -> [f64; MAX_ENGINES] {
+    let mut spool = [0.0; MAX_ENGINES];
+    for (k, s) in spool.iter_mut().enumerate().take(n_engines) {
+        *s = propulsion::spool_target(u.throttle[k], u.engine_running[k]);
+    }
+    spool
+}
+
 /// Builds a state from position, body ground velocity, Euler angles, rates and spool states.
 pub fn state_from(
     pos_ned: Vector3<f64>,

@@ -11,7 +11,7 @@
 //! asymmetric trim come out of the solution (Stevens & Lewis §3.6).
 
 use super::atmosphere;
-use super::model::{Controls, Model, StateVec, state_from};
+use super::model::{Controls, Model, StateVec, state_from, steady_spool};
 use crate::aircraft::MAX_ENGINES;
 use nalgebra::{DMatrix, DVector, SVector, Vector3};
 
@@ -128,11 +128,10 @@ impl Airborne<'_> {
             None => (z[5], self.req.bank_rad),
         };
         u.rudder = rudder;
-        let mut spool = [0.0; MAX_ENGINES];
         for k in 0..self.model.n_engines() {
             u.throttle[k] = z[6];
-            spool[k] = if u.engine_running[k] { z[6].abs() } else { 0.0 };
         }
+        let spool = steady_spool(&u, self.model.n_engines());
         let v = self.tas;
         let vel_air_b = Vector3::new(
             alpha.cos() * beta.cos(),

@@ -273,8 +273,10 @@ mod tests {
 
     #[test]
     fn doublet_from_steps_relative_to_trim() {
-        let mut trim = Controls::default();
-        trim.elevator = -0.05;
+        let trim = Controls {
+            elevator: -0.05,
+            ..Controls::default()
+        };
         let d = 1.0_f64.to_radians();
         let s = Schedule::new(vec![
             ramp(ControlId::Elevator, 1.0, d, true, None),

@@ -60,11 +60,12 @@ pub fn model_with(weight_lb: f64, wind: WindField) -> Model {
 
 /// Level-flight trim request: CAS kt, altitude ft (geometric = pressure in ISA to 0.01 %), flaps deg, gear.
 pub fn level(cas_kt: f64, alt_ft: f64, flap_deg: f64, gear_down: bool) -> TrimRequest {
-    let mut config = Controls::default();
-    config.flap = deg(flap_deg);
-    config.gear = if gear_down { 1.0 } else { 0.0 };
-    config.engine_running[2] = false;
-    config.engine_running[3] = false;
+    let config = Controls {
+        flap: deg(flap_deg),
+        gear: if gear_down { 1.0 } else { 0.0 },
+        engine_running: [true, true, false, false],
+        ..Controls::default()
+    };
     TrimRequest::level(kt(cas_kt), ft(alt_ft), config)
 }
 

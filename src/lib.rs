@@ -14,6 +14,7 @@
 pub mod aircraft;
 pub mod dynamics;
 pub mod files;
+pub mod pilot;
 pub mod scenario;
 pub mod simulate;
 pub mod units;

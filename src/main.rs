@@ -104,9 +104,10 @@ fn simulate_cmd(
         );
         case.output_rate_hz = r;
     }
-    let (flight, summary) = simulate::run(&case).with_context(|| format!("{}", path.display()))?;
+    let (flight, summary, log) =
+        simulate::run(&case).with_context(|| format!("{}", path.display()))?;
     let dir = out.unwrap_or_else(|| PathBuf::from("reports").join(&case.name));
-    simulate::write_outputs(&dir, &flight, &summary)
+    simulate::write_outputs(&dir, &flight, &summary, &log)
         .with_context(|| format!("writing {}", dir.display()))?;
     println!(
         "{}: {:.1} s simulated in {:.3} s wall ({:.0}x real time), {} samples -> {}",
@@ -117,8 +118,24 @@ fn simulate_cmd(
         flight.rows.len(),
         dir.display()
     );
+    for r in &log.events {
+        println!("  {:>8.2} s  {:<5} {}", r.time_s, r.event, r.name);
+    }
     match &summary.status {
         RunStatus::Completed => Ok(0),
+        RunStatus::Stopped { event, time_s } => {
+            println!("stopped at {event} ({time_s:.2} s)");
+            Ok(0)
+        }
+        RunStatus::TimeLimit {
+            time_s,
+            waiting_for,
+        } => {
+            eprintln!(
+                "the scenario did not complete: its stop event {waiting_for} was not recognised by the time limit ({time_s:.1} s)"
+            );
+            Ok(EXIT_PROBLEM)
+        }
         RunStatus::Diverged { reason, .. } => {
             eprintln!("the run diverged: {reason}");
             Ok(EXIT_PROBLEM)

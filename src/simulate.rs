@@ -5,10 +5,12 @@
 //! A diverging run ends with its reason and time; the samples up to then are
 //! kept and the summary says what happened.
 
+use crate::dynamics::Simulation;
+use crate::dynamics::model::Outputs;
 use crate::dynamics::model::{Controls, Model, StateVec, state_from};
 use crate::dynamics::trim::{self, Trim, TrimError};
-use crate::dynamics::{Divergence, Simulation};
 use crate::scenario::case::{Case, InitialCondition};
+use crate::scenario::executor::Executor;
 use crate::vars::Var;
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -65,13 +67,7 @@ fn round_sig(x: f64) -> f64 {
     (x * scale).round() / scale
 }
 
-/// How a run ended.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(tag = "status", rename_all = "snake_case")]
-pub enum RunStatus {
-    Completed,
-    Diverged { reason: String, time_s: f64 },
-}
+pub use crate::scenario::executor::{Ending as RunStatus, RunLog};
 
 /// The initial condition as solved.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -115,6 +111,8 @@ pub struct RunSummary {
     pub wall_time_s: f64,
     pub real_time_factor: f64,
     pub initial: InitialSummary,
+    /// First recognition time of each scenario event (null: not recognised).
+    pub event_times: Vec<(String, Option<f64>)>,
     pub variables: Vec<VarRange>,
 }
 
@@ -125,10 +123,14 @@ pub enum SimError {
     Trim(#[from] TrimError),
 }
 
-/// The model a case flies.
+/// The model a case flies (with its scenario's W processes as gated wind components).
 pub fn model_of(case: &Case) -> Model {
     let mass = case.aircraft.mass_properties(case.fuel_fraction);
-    Model::new(case.aircraft.clone(), mass, case.environment.clone())
+    let mut env = case.environment.clone();
+    env.wind
+        .components
+        .extend(case.scenario.wind_components.iter().cloned());
+    Model::new(case.aircraft.clone(), mass, env)
 }
 
 /// Solves the case's initial condition: state, controls, and a summary.
@@ -209,71 +211,75 @@ pub fn initial_state(
     Ok((t.state, t.controls, summary))
 }
 
-/// Runs a case to its duration (or divergence).
-pub fn run(case: &Case) -> Result<(Flight, RunSummary), SimError> {
+/// Runs a case to its stop event, its duration, or divergence.
+pub fn run(case: &Case) -> Result<(Flight, RunSummary, RunLog), SimError> {
     let model = model_of(case);
     let (x0, u0, initial) = initial_state(case, &model)?;
     let started = Instant::now();
     let mut sim = Simulation::new(&model, x0, u0, case.dt_s);
     let schedule = case.schedule.resolve(&u0);
+    let mut executor = Executor::new(&case.scenario, case.dt_s);
     let every = ((1.0 / (case.output_rate_hz * case.dt_s)).round() as u64).max(1);
     let n_steps = (case.duration_s / case.dt_s).round() as u64;
     let mut flight = Flight {
         vars: case.outputs.clone(),
         rows: Vec::with_capacity((n_steps / every + 1) as usize),
     };
-    let record = |sim: &Simulation, flight: &mut Flight| {
-        let o = sim.outputs();
+    let record = |o: &Outputs, flight: &mut Flight| {
         flight
             .rows
             .push(flight.vars.iter().map(|v| o[*v as usize]).collect());
     };
-    record(&sim, &mut flight);
-    let mut status = RunStatus::Completed;
+    let mut o = sim.outputs();
+    record(&o, &mut flight);
+    let mut command = sim.controls;
+    let mut diverged = None;
     for step in 1..=n_steps {
         let t = sim.time_s;
-        let mut cmd = schedule.command(t, &u0);
+        let mut base = schedule.command(t, &u0);
         for (engine, at) in &case.failures {
             if t >= *at {
-                cmd.engine_running[*engine] = false;
+                base.engine_running[*engine] = false;
             }
         }
-        if let Err(e) = sim.step(&cmd) {
-            record(&sim, &mut flight);
-            let time_s = match &e {
-                Divergence::NonFinite { time_s, .. } | Divergence::OutOfLimits { time_s, .. } => {
-                    *time_s
-                }
-            };
-            status = RunStatus::Diverged {
-                reason: e.to_string(),
-                time_s,
-            };
+        command = executor.command(t, &o, &sim.state, &base, &command, &model);
+        if executor.stopped().is_some() {
+            if step > 1 && (step - 1) % every != 0 {
+                record(&o, &mut flight);
+            }
             break;
         }
+        if let Err(e) = sim.step(&command) {
+            o = sim.outputs();
+            record(&o, &mut flight);
+            diverged = Some(e);
+            break;
+        }
+        executor.freeze_states(&mut sim);
+        o = sim.outputs();
         if step % every == 0 {
-            record(&sim, &mut flight);
+            record(&o, &mut flight);
         }
     }
     let wall = started.elapsed().as_secs_f64();
     let simulated = sim.time_s;
+    let status = executor.ending(simulated, diverged.as_ref());
     let variables = flight
         .vars
         .iter()
         .enumerate()
         .map(|(j, v)| {
             let col = flight.rows.iter().map(|r| v.display(r[j]));
-            let (min, max) = col
-                .clone()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-                    (a.min(x), b.max(x))
-                });
+            let (min, max) = col.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x), b.max(x))
+            });
+            let last = flight.rows.last().map_or(f64::NAN, |r| v.display(r[j]));
             VarRange {
                 name: v.name(),
                 unit: v.spec().unit,
                 min,
                 max,
-                last: flight.rows.last().map_or(f64::NAN, |r| v.display(r[j])),
+                last,
             }
         })
         .collect();
@@ -294,17 +300,63 @@ pub fn run(case: &Case) -> Result<(Flight, RunSummary), SimError> {
             f64::INFINITY
         },
         initial,
+        event_times: executor.event_times(),
         variables,
     };
-    Ok((flight, summary))
+    Ok((flight, summary, executor.log))
 }
 
-/// Writes `flight.csv` and `summary.json` into `dir`.
-pub fn write_outputs(dir: &Path, flight: &Flight, summary: &RunSummary) -> std::io::Result<()> {
+/// Writes `flight.csv`, `events.csv`, `processes.csv` and `summary.json` into `dir`.
+pub fn write_outputs(
+    dir: &Path,
+    flight: &Flight,
+    summary: &RunSummary,
+    log: &RunLog,
+) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
     let mut csv = std::io::BufWriter::new(std::fs::File::create(dir.join("flight.csv"))?);
     flight.write_csv(&mut csv)?;
     csv.flush()?;
+    let mut ev = std::io::BufWriter::new(std::fs::File::create(dir.join("events.csv"))?);
+    writeln!(ev, "time [s],event,name,memorized")?;
+    for r in &log.events {
+        let mem: Vec<String> = r
+            .memorized
+            .iter()
+            .map(|(v, x)| {
+                format!(
+                    "{}={} {}",
+                    v.name(),
+                    round_sig(v.display(*x)),
+                    v.spec().unit
+                )
+            })
+            .collect();
+        writeln!(
+            ev,
+            "{},{},\"{}\",\"{}\"",
+            round_sig(r.time_s),
+            r.event,
+            r.name.replace('"', "'"),
+            mem.join("; ")
+        )?;
+    }
+    ev.flush()?;
+    let mut pr = std::io::BufWriter::new(std::fs::File::create(dir.join("processes.csv"))?);
+    writeln!(pr, "time [s],process,kind,from,to,reason")?;
+    for p in &log.processes {
+        writeln!(
+            pr,
+            "{},{},{},{:?},{:?},\"{}\"",
+            round_sig(p.time_s),
+            p.process,
+            p.kind,
+            p.from,
+            p.to,
+            p.reason.replace('"', "'")
+        )?;
+    }
+    pr.flush()?;
     let json = serde_json::to_string_pretty(summary).map_err(std::io::Error::other)?;
     std::fs::write(dir.join("summary.json"), json + "\n")
 }

@@ -175,7 +175,7 @@ fn case_errors_name_the_key_line_and_what_was_expected() {
 fn a_diving_run_stops_with_its_reason() {
     let path = repo().join("tests/data/dive/case.toml");
     let case = Case::load(&path).unwrap();
-    let (flight, summary) = simulate::run(&case).unwrap();
+    let (flight, summary, _log) = simulate::run(&case).unwrap();
     match &summary.status {
         simulate::RunStatus::Diverged { reason, time_s } => {
             assert!(

@@ -93,6 +93,8 @@ pub struct GearInputs {
     pub brake_left: f64,
     pub brake_right: f64,
     pub steering_rad: f64,
+    /// Runway adhesion factor now.
+    pub mu: f64,
 }
 
 /// The force of a strut whose contact point is at `contact_ned` moving at
@@ -141,7 +143,7 @@ pub fn strut_force(
         BrakeGroup::Right => inputs.brake_right,
     }
     .clamp(0.0, 1.0);
-    let mu = ground.runway.mu;
+    let mu = inputs.mu;
     let mu_long = strut.rolling_friction + brake * strut.static_friction * mu;
     let f_roll = -mu_long * normal * (v_roll / ROLL_SLIP_REF_M_S).clamp(-1.0, 1.0);
     let slip = v_side.atan2(v_roll.abs().max(1.0));

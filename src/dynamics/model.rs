@@ -16,7 +16,7 @@ use super::atmosphere::{self, Atmosphere};
 use super::earth::TangentPlane;
 use super::ground::{self, GearInputs, Ground, Runway};
 use super::propulsion;
-use super::wind::WindField;
+use super::wind::{MAX_WIND_GATES, WindField, WindGate};
 use crate::aircraft::aero::N_AERO_INPUTS;
 use crate::aircraft::{AeroInput, Aircraft, MAX_ENGINES, MassProperties};
 use crate::units::G0_M_S2;
@@ -59,6 +59,10 @@ pub struct Controls {
     pub engine_running: [bool; MAX_ENGINES],
     /// Rain intensity, m/s of liquid water (an R process; seed 001).
     pub rain: f64,
+    /// Runway adhesion factor set by a Y process (None: the case's runway).
+    pub runway_mu: Option<f64>,
+    /// Gates of the scenario's W processes (see [`WindGate`]).
+    pub wind_gates: [WindGate; MAX_WIND_GATES],
 }
 
 impl Default for Controls {
@@ -77,6 +81,8 @@ impl Default for Controls {
             throttle: [0.0; MAX_ENGINES],
             engine_running: [true; MAX_ENGINES],
             rain: 0.0,
+            runway_mu: None,
+            wind_gates: [WindGate::CLOSED; MAX_WIND_GATES],
         }
     }
 }
@@ -234,7 +240,7 @@ impl Model {
         // atmosphere and wind
         let h_msl = self.env.plane.altitude_msl_m(&pos);
         let air = self.env.atmosphere.at(h_msl);
-        let wind = self.env.wind.sample(t, &pos);
+        let wind = self.env.wind.sample_gated(t, &pos, &u.wind_gates);
         let wind_b = r_bn * wind.velocity_ned;
         let vel_air_b = vel_b - wind_b;
 
@@ -338,6 +344,7 @@ impl Model {
                 brake_left: u.brake_left,
                 brake_right: u.brake_right,
                 steering_rad: u.steering,
+                mu: u.runway_mu.unwrap_or(ground.runway.mu),
             };
             for (k, strut) in ac.gear.iter().enumerate() {
                 if strut.retractable && !gear_down {
@@ -564,7 +571,7 @@ impl Model {
             set(o, Var::StaticPressure, air.pressure_pa);
             set(o, Var::Temperature, air.temperature_k);
             set(o, Var::RainIntensity, u.rain);
-            set(o, Var::RunwayMu, ground.runway.mu);
+            set(o, Var::RunwayMu, u.runway_mu.unwrap_or(ground.runway.mu));
             set(o, Var::Mass, mass);
             set(o, Var::CgX, self.mass.cg_m.x);
             set(

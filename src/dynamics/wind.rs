@@ -26,7 +26,32 @@ pub enum ProfileArgument {
     North,
     /// East position, m.
     East,
+    /// Distance along the runway heading from the case origin, m (gated components only).
+    RunwayX,
+    /// Time since the component's gate opened, s (gated components only).
+    TimeSinceOpen,
 }
+
+/// The opening of a gated wind component (a W process of a scenario): active in
+/// [open_s, close_s), scaled by `scale` (the intensity factor k_W).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WindGate {
+    pub open_s: f64,
+    pub close_s: f64,
+    pub scale: f64,
+}
+
+impl WindGate {
+    /// A gate that has not opened.
+    pub const CLOSED: WindGate = WindGate {
+        open_s: f64::INFINITY,
+        close_s: f64::INFINITY,
+        scale: 1.0,
+    };
+}
+
+/// Most gated wind components one scenario may have.
+pub const MAX_WIND_GATES: usize = 8;
 
 /// One component of the field.
 #[derive(Debug, Clone)]
@@ -36,6 +61,16 @@ pub enum WindComponent {
     /// Piecewise-linear profile of each NED component against one argument.
     Profile {
         argument: ProfileArgument,
+        north: Table,
+        east: Table,
+        down: Table,
+    },
+    /// A profile that is only active while its gate (a W process) is open.
+    Gated {
+        gate: usize,
+        argument: ProfileArgument,
+        /// Unit vector of the runway heading (for `RunwayX`), NED.
+        runway_along: Vector3<f64>,
         north: Table,
         east: Table,
         down: Table,
@@ -81,7 +116,15 @@ impl WindField {
     /// Whether any component varies in space (else the gradient is zero).
     #[inline]
     pub fn has_spatial_gradient(&self) -> bool {
-        self.components.iter().any(|c| matches!(c, WindComponent::Profile { argument, .. } if *argument != ProfileArgument::Time))
+        self.components.iter().any(|c| match c {
+            WindComponent::Uniform(_) => false,
+            WindComponent::Profile { argument, .. } | WindComponent::Gated { argument, .. } => {
+                !matches!(
+                    argument,
+                    ProfileArgument::Time | ProfileArgument::TimeSinceOpen
+                )
+            }
+        })
     }
 
     /// The wind from a direction (true, deg) at a speed (m/s), as NED velocity: from 270° blows east.
@@ -90,9 +133,20 @@ impl WindField {
         Vector3::new(-speed_m_s * d.cos(), -speed_m_s * d.sin(), 0.0)
     }
 
-    /// The wind at time `t_s` and NED position `pos_ned_m`.
+    /// The wind at time `t_s` and NED position `pos_ned_m` (gated components off).
     #[inline]
     pub fn sample(&self, t_s: f64, pos_ned_m: &Vector3<f64>) -> WindSample {
+        self.sample_gated(t_s, pos_ned_m, &[])
+    }
+
+    /// The wind with the gates of the scenario's W processes.
+    #[inline]
+    pub fn sample_gated(
+        &self,
+        t_s: f64,
+        pos_ned_m: &Vector3<f64>,
+        gates: &[WindGate],
+    ) -> WindSample {
         let mut out = WindSample::CALM;
         for c in &self.components {
             match c {
@@ -103,28 +157,75 @@ impl WindField {
                     east,
                     down,
                 } => {
-                    let (x, column, sign) = match argument {
-                        ProfileArgument::Time => (t_s, None, 1.0),
-                        ProfileArgument::Height => (-pos_ned_m.z, Some(2), -1.0),
-                        ProfileArgument::North => (pos_ned_m.x, Some(0), 1.0),
-                        ProfileArgument::East => (pos_ned_m.y, Some(1), 1.0),
-                    };
-                    let (vn, sn) = north.eval_with_slope_1d(x);
-                    let (ve, se) = east.eval_with_slope_1d(x);
-                    let (vd, sd) = down.eval_with_slope_1d(x);
-                    out.velocity_ned += Vector3::new(vn, ve, vd);
-                    let slope = Vector3::new(sn, se, sd) * sign;
-                    match column {
-                        None => out.time_rate_ned += slope,
-                        Some(j) => {
-                            let mut col = out.gradient_ned.column_mut(j);
-                            col += slope;
-                        }
+                    add_profile(
+                        &mut out,
+                        *argument,
+                        t_s,
+                        0.0,
+                        pos_ned_m,
+                        &Vector3::x(),
+                        1.0,
+                        [north, east, down],
+                    );
+                }
+                WindComponent::Gated {
+                    gate,
+                    argument,
+                    runway_along,
+                    north,
+                    east,
+                    down,
+                } => {
+                    let Some(g) = gates.get(*gate) else { continue };
+                    if t_s < g.open_s || t_s >= g.close_s {
+                        continue;
                     }
+                    add_profile(
+                        &mut out,
+                        *argument,
+                        t_s,
+                        g.open_s,
+                        pos_ned_m,
+                        runway_along,
+                        g.scale,
+                        [north, east, down],
+                    );
                 }
             }
         }
         out
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn add_profile(
+    out: &mut WindSample,
+    argument: ProfileArgument,
+    t_s: f64,
+    open_s: f64,
+    pos: &Vector3<f64>,
+    along: &Vector3<f64>,
+    scale: f64,
+    [north, east, down]: [&Table; 3],
+) {
+    // the argument, and its gradient with respect to NED position (zero for time)
+    let (x, grad) = match argument {
+        ProfileArgument::Time => (t_s, None),
+        ProfileArgument::TimeSinceOpen => (t_s - open_s, None),
+        ProfileArgument::Height => (-pos.z, Some(Vector3::new(0.0, 0.0, -1.0))),
+        ProfileArgument::North => (pos.x, Some(Vector3::x())),
+        ProfileArgument::East => (pos.y, Some(Vector3::y())),
+        ProfileArgument::RunwayX => (pos.dot(along), Some(*along)),
+    };
+    let (vn, sn) = north.eval_with_slope_1d(x);
+    let (ve, se) = east.eval_with_slope_1d(x);
+    let (vd, sd) = down.eval_with_slope_1d(x);
+    out.velocity_ned += Vector3::new(vn, ve, vd) * scale;
+    let slope = Vector3::new(sn, se, sd) * scale;
+    match grad {
+        None => out.time_rate_ned += slope,
+        Some(g) => out.gradient_ned += slope * g.transpose(),
     }
 }
 

@@ -35,6 +35,12 @@ pub struct CaseDef {
     pub controls: Vec<SegmentDef>,
     #[serde(default)]
     pub failures: Vec<FailureDef>,
+    /// The scenario's events (seed 001 frames (3)–(6)).
+    #[serde(default)]
+    pub events: Vec<super::event::EventDef>,
+    /// The scenario's processes (seed 001 frames (8)–(18)).
+    #[serde(default)]
+    pub processes: Vec<super::process::ProcessDef>,
     #[serde(default)]
     pub output: OutputDef,
 }
@@ -286,6 +292,8 @@ pub struct Case {
     pub initial: InitialCondition,
     pub schedule: Schedule,
     pub failures: Vec<(usize, f64)>,
+    /// Events and processes (empty for a schedule-only case).
+    pub scenario: super::graph::Scenario,
     pub duration_s: f64,
     pub dt_s: f64,
     pub output_rate_hz: f64,
@@ -554,6 +562,12 @@ impl Case {
         } else {
             o.variables.clone()
         };
+        let scenario = super::graph::Scenario::build(
+            &def.events,
+            &def.processes,
+            &aircraft,
+            h.runway.heading_deg.to_radians(),
+        )?;
         Ok(Case {
             name,
             path: path.to_path_buf(),
@@ -565,6 +579,7 @@ impl Case {
             initial,
             schedule,
             failures,
+            scenario,
             duration_s: o.duration_s,
             dt_s: o.dt_s,
             output_rate_hz: o.rate_hz,

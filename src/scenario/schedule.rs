@@ -26,6 +26,8 @@ pub enum ControlId {
     Throttle,
     /// One power lever (0-based engine index).
     ThrottleOf(usize),
+    /// An engine's running state (0-based index): 1 running, 0 failed (F processes).
+    Engine(usize),
 }
 
 const NAMES: &[&str] = &[
@@ -45,6 +47,10 @@ const NAMES: &[&str] = &[
     "throttle_2",
     "throttle_3",
     "throttle_4",
+    "engine_1",
+    "engine_2",
+    "engine_3",
+    "engine_4",
 ];
 
 impl ControlId {
@@ -63,17 +69,31 @@ impl ControlId {
             "steering" => ControlId::Steering,
             "throttle" => ControlId::Throttle,
             _ => {
-                let k: usize = name.strip_prefix("throttle_")?.parse().ok()?;
+                let (prefix, k) = name.rsplit_once('_')?;
+                let k: usize = k.parse().ok()?;
                 if k == 0 || k > n_engines.min(MAX_ENGINES) {
                     return None;
                 }
-                ControlId::ThrottleOf(k - 1)
+                match prefix {
+                    "throttle" => ControlId::ThrottleOf(k - 1),
+                    "engine" => ControlId::Engine(k - 1),
+                    _ => return None,
+                }
             }
         })
     }
 
     pub fn names() -> String {
         NAMES.join(", ")
+    }
+
+    /// The controls it stands for (`throttle` is every lever).
+    pub fn expand(self, n_engines: usize) -> Vec<ControlId> {
+        match self {
+            ControlId::Throttle => (0..n_engines).map(ControlId::ThrottleOf).collect(),
+            ControlId::Brake => vec![ControlId::BrakeLeft, ControlId::BrakeRight],
+            other => vec![other],
+        }
     }
 
     /// The kind of quantity its values are.
@@ -102,6 +122,11 @@ impl ControlId {
             ControlId::Brake | ControlId::BrakeLeft | ControlId::BrakeRight => l.brake,
             ControlId::Steering => l.steering,
             ControlId::Throttle | ControlId::ThrottleOf(_) => l.throttle,
+            ControlId::Engine(_) => ControlLimit {
+                min: 0.0,
+                max: 1.0,
+                rates: [f64::INFINITY; 4],
+            },
         }
     }
 
@@ -120,6 +145,7 @@ impl ControlId {
             ControlId::Steering => c.steering,
             ControlId::Throttle => c.throttle[0],
             ControlId::ThrottleOf(k) => c.throttle[k],
+            ControlId::Engine(k) => f64::from(u8::from(c.engine_running[k])),
         }
     }
 
@@ -141,6 +167,7 @@ impl ControlId {
             ControlId::Steering => c.steering = value,
             ControlId::Throttle => c.throttle = [value; MAX_ENGINES],
             ControlId::ThrottleOf(k) => c.throttle[k] = value,
+            ControlId::Engine(k) => c.engine_running[k] = value >= 0.5,
         }
     }
 }

@@ -1,0 +1,246 @@
+//! The silicon pilot (seed 001, "PILOTING TASK", "STATE OBSERVER",
+//! "ELEMENTARY OBSERVER", frames (8)–(10); seed 000 Tables 5–6).
+//!
+//! An elementary observer O_kⁱ watches one variable x (or its rate), compares
+//! it with a goal G (a constant or a pointer to an H time history) and, every
+//! observation step Δo, reports the error ε = x − G through an insensitivity
+//! zone x₁ < x₂: it switches on when |ε| exceeds x₂ and off when |ε| falls to
+//! x₁ or below, and reports ε = 0 while off.
+//!
+//! A piloting task T moves its controls, every update step Δ, by
+//! Δu = Δ · Σ kᵢ εᵢ over the observers that feed it: the rate of the control is
+//! proportional to the errors. Since the observers of one task watch a state,
+//! its rate and its acceleration (θ, θ̇, q …), this is the perceptual-motor
+//! proportional–integral feedback of the seeds: integral action on the state
+//! error, proportional on its rate, derivative on its acceleration. Gains are
+//! written in display units (control unit per second per variable unit, e.g.
+//! deg/s of elevator per deg of pitch error); positive k moves the control in
+//! the direction of the error (elevator + is nose down, so a pitch error
+//! θ − θ_G > 0 needs k > 0).
+
+use crate::scenario::schedule::ControlId;
+use crate::vars::Var;
+
+/// The goal of an elementary observer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Goal {
+    /// A constant, SI.
+    Constant(f64),
+    /// The value of an H process (index into the scenario's processes).
+    History(usize),
+}
+
+/// An elementary observer, SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ElementaryObserver {
+    /// The task it feeds (process index), or any task that moves `control`.
+    pub task: Option<usize>,
+    /// The control it feeds, or every control of the task.
+    pub control: Option<ControlId>,
+    pub variable: Var,
+    /// 0: the variable itself; 1: its rate (backward difference over Δo).
+    pub rate_order: u8,
+    pub goal: Goal,
+    /// Control rate per unit error, SI (e.g. rad/s per rad).
+    pub gain: f64,
+    /// Insensitivity zone thresholds x₁ (off) < x₂ (on), SI.
+    pub zone: (f64, f64),
+    /// Observation step Δo, s.
+    pub step_s: f64,
+}
+
+/// The run-time state of an elementary observer.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ObserverRun {
+    pub on: bool,
+    /// The error reported (held between observations), SI.
+    pub error: f64,
+    next_observation_s: f64,
+    previous: Option<(f64, f64)>,
+}
+
+impl ObserverRun {
+    /// Restarts the observer (when its observer process opens).
+    pub fn reset(&mut self, t_s: f64) {
+        *self = ObserverRun {
+            next_observation_s: t_s,
+            ..ObserverRun::default()
+        };
+    }
+}
+
+impl ElementaryObserver {
+    /// Observes at `t_s` if an observation is due: `x` is the variable's value,
+    /// `goal` the goal now. Returns the error reported.
+    pub fn observe(
+        &self,
+        run: &mut ObserverRun,
+        t_s: f64,
+        x: f64,
+        goal: f64,
+        half_step_s: f64,
+    ) -> f64 {
+        if t_s + half_step_s < run.next_observation_s {
+            return run.error;
+        }
+        run.next_observation_s = t_s + self.step_s;
+        let value = match self.rate_order {
+            0 => Some(x),
+            _ => {
+                let rate = run
+                    .previous
+                    .map(|(t0, x0)| if t_s > t0 { (x - x0) / (t_s - t0) } else { 0.0 });
+                run.previous = Some((t_s, x));
+                rate
+            }
+        };
+        let Some(value) = value else {
+            run.error = 0.0;
+            return 0.0;
+        };
+        let eps = value - goal;
+        let eps = if self.variable == Var::Psi && self.rate_order == 0 {
+            wrap_angle(eps)
+        } else {
+            eps
+        };
+        let (x1, x2) = self.zone;
+        if !run.on && eps.abs() > x2 {
+            run.on = true;
+        } else if run.on && eps.abs() <= x1 && (x1 > 0.0 || x2 > 0.0) {
+            run.on = false;
+        }
+        // with no zone at all (x1 = x2 = 0) the observer is always on
+        if x1 == 0.0 && x2 == 0.0 {
+            run.on = true;
+        }
+        run.error = if run.on { eps } else { 0.0 };
+        run.error
+    }
+}
+
+/// Wraps an angle difference into (−π, π].
+pub fn wrap_angle(a: f64) -> f64 {
+    let tau = std::f64::consts::TAU;
+    let w = (a + std::f64::consts::PI).rem_euclid(tau) - std::f64::consts::PI;
+    if w <= -std::f64::consts::PI {
+        w + tau
+    } else {
+        w
+    }
+}
+
+/// A piloting task, SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Task {
+    pub controls: Vec<ControlId>,
+    /// Update step Δ of each control, s.
+    pub update_s: Vec<f64>,
+}
+
+/// The run-time state of a task: its own value of each control and the next update time.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TaskRun {
+    pub values: Vec<f64>,
+    pub next_update_s: Vec<f64>,
+    pub synced: bool,
+}
+
+impl Task {
+    /// Moves control `k` by Δ · rate when its update is due; returns its value.
+    pub fn update(
+        &self,
+        run: &mut TaskRun,
+        k: usize,
+        t_s: f64,
+        rate: f64,
+        half_step_s: f64,
+    ) -> f64 {
+        if t_s + half_step_s >= run.next_update_s[k] {
+            run.values[k] += self.update_s[k] * rate;
+            run.next_update_s[k] = t_s + self.update_s[k];
+        }
+        run.values[k]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn obs(zone: (f64, f64)) -> ElementaryObserver {
+        ElementaryObserver {
+            task: None,
+            control: None,
+            variable: Var::Beta,
+            rate_order: 0,
+            goal: Goal::Constant(0.0),
+            gain: 1.0,
+            zone,
+            step_s: 0.05,
+        }
+    }
+
+    /// Seed 001's sideslip observer example: on beyond ±0.5°, off again within ±0.2°.
+    #[test]
+    fn insensitivity_zone_hysteresis_follows_the_seed_rule() {
+        let o = obs((0.2_f64.to_radians(), 0.5_f64.to_radians()));
+        let mut r = ObserverRun::default();
+        let d = |x: f64| x.to_radians();
+        let mut t = 0.0;
+        let mut step = |x: f64, r: &mut ObserverRun| {
+            let e = o.observe(r, t, d(x), 0.0, 0.001);
+            t += 0.05;
+            e
+        };
+        assert_eq!(step(0.4, &mut r), 0.0, "inside x2: off");
+        assert!((step(0.6, &mut r) - d(0.6)).abs() < 1e-12, "beyond x2: on");
+        assert!(
+            (step(0.3, &mut r) - d(0.3)).abs() < 1e-12,
+            "between x1 and x2: stays on"
+        );
+        assert_eq!(step(0.2, &mut r), 0.0, "at x1: off");
+        assert_eq!(step(0.45, &mut r), 0.0, "between: stays off");
+        assert!(
+            (step(-0.51, &mut r) + d(0.51)).abs() < 1e-12,
+            "beyond -x2: on"
+        );
+    }
+
+    #[test]
+    fn observations_are_held_between_steps_and_rates_are_backward_differences() {
+        let mut o = obs((0.0, 0.0));
+        o.rate_order = 1;
+        let mut r = ObserverRun::default();
+        assert_eq!(o.observe(&mut r, 0.0, 1.0, 0.0, 0.001), 0.0);
+        // not due until 0.05 s: held
+        assert_eq!(o.observe(&mut r, 0.02, 5.0, 0.0, 0.001), 0.0);
+        assert!((o.observe(&mut r, 0.05, 1.5, 0.0, 0.001) - 10.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn heading_errors_wrap() {
+        assert!((wrap_angle(350f64.to_radians()) + 10f64.to_radians()).abs() < 1e-12);
+        assert!((wrap_angle(-190f64.to_radians()) - 170f64.to_radians()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn task_moves_its_control_by_step_times_rate_at_its_update_step() {
+        let task = Task {
+            controls: vec![ControlId::Elevator],
+            update_s: vec![0.1],
+        };
+        let mut run = TaskRun {
+            values: vec![0.0],
+            next_update_s: vec![0.0],
+            synced: true,
+        };
+        let mut last = 0.0;
+        for k in 0..10 {
+            last = task.update(&mut run, 0, k as f64 * 0.01, 1.0, 0.005);
+        }
+        // updates at 0.0 only within 0..0.09 s
+        assert!((last - 0.1).abs() < 1e-12);
+        assert!((task.update(&mut run, 0, 0.1, 1.0, 0.005) - 0.2).abs() < 1e-12);
+    }
+}

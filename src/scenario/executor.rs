@@ -1,0 +1,568 @@
+//! The scenario executor: after every integration step it recognises events,
+//! opens, freezes and closes processes (priority ξ resolves two open processes
+//! that share a control: the higher runs, the other is frozen), and builds the
+//! next control command from the schedule, the active processes and the
+//! silicon pilot. The order of work in one step is written down here once.
+
+use super::event::{self, EventRun, EventState, Recognition};
+use super::graph::{FreezeTarget, HistoryTarget, Kind, Mode, Scenario};
+use super::process::{ProcessState, ProfileArg};
+use super::schedule::ControlId;
+use crate::dynamics::model::{Controls, Model, Outputs, StateVec, ix};
+use crate::dynamics::wind::{MAX_WIND_GATES, WindGate};
+use crate::dynamics::{Divergence, Simulation};
+use crate::pilot::{Goal, ObserverRun, TaskRun};
+use crate::vars::Var;
+use nalgebra::Vector3;
+use serde::Serialize;
+
+/// A process state change, for the process log.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Transition {
+    pub time_s: f64,
+    pub process: String,
+    pub kind: &'static str,
+    pub from: ProcessState,
+    pub to: ProcessState,
+    pub reason: String,
+}
+
+/// How a scenario run ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "status", rename_all = "snake_case")]
+pub enum Ending {
+    /// Ran to the case's duration (no stop event defined).
+    Completed,
+    /// The stop event was recognised.
+    Stopped { event: String, time_s: f64 },
+    /// A stop event exists but was not recognised before the time limit.
+    TimeLimit { time_s: f64, waiting_for: String },
+    /// The simulation diverged.
+    Diverged { reason: String, time_s: f64 },
+}
+
+/// What a run produced besides the flight.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct RunLog {
+    pub events: Vec<Recognition>,
+    pub processes: Vec<Transition>,
+}
+
+#[derive(Debug, Clone, Default)]
+struct ProcRun {
+    state: Option<ProcessState>,
+    open_at: Option<f64>,
+    opened_s: f64,
+    /// Procedure: start values; freeze: held values; task: own values.
+    values: Vec<f64>,
+    task: TaskRun,
+    observers: Vec<ObserverRun>,
+    held_state: Option<StateVec>,
+    washout_lp: f64,
+}
+
+impl ProcRun {
+    fn state(&self) -> ProcessState {
+        self.state.unwrap_or(ProcessState::NotOpen)
+    }
+    fn is_open(&self) -> bool {
+        matches!(self.state(), ProcessState::Active | ProcessState::Frozen)
+    }
+}
+
+/// Whether an observer's control feeds a task's control.
+fn feeds(observer: Option<ControlId>, task: ControlId) -> bool {
+    match observer {
+        None => true,
+        Some(ControlId::Throttle) => matches!(task, ControlId::ThrottleOf(_)),
+        Some(ControlId::Brake) => matches!(task, ControlId::BrakeLeft | ControlId::BrakeRight),
+        Some(c) => c == task,
+    }
+}
+
+/// The scenario executor for one run.
+pub struct Executor<'s> {
+    scenario: &'s Scenario,
+    events: Vec<EventRun>,
+    procs: Vec<ProcRun>,
+    pub log: RunLog,
+    half_step_s: f64,
+    stop: Option<(String, f64)>,
+}
+
+impl<'s> Executor<'s> {
+    pub fn new(scenario: &'s Scenario, dt_s: f64) -> Executor<'s> {
+        Executor {
+            scenario,
+            events: vec![EventRun::default(); scenario.events.len()],
+            procs: vec![ProcRun::default(); scenario.processes.len()],
+            log: RunLog::default(),
+            half_step_s: 0.5 * dt_s,
+            stop: None,
+        }
+    }
+
+    /// Recognition times of each event (first recognition), by id.
+    pub fn event_times(&self) -> Vec<(String, Option<f64>)> {
+        self.scenario
+            .events
+            .iter()
+            .zip(&self.events)
+            .map(|(e, r)| (e.id.clone(), r.first_time()))
+            .collect()
+    }
+
+    /// The stop event and its time, once recognised.
+    pub fn stopped(&self) -> Option<&(String, f64)> {
+        self.stop.as_ref()
+    }
+
+    fn transition(&mut self, k: usize, t: f64, to: ProcessState, reason: &str) {
+        let from = self.procs[k].state();
+        if from == to {
+            return;
+        }
+        self.procs[k].state = Some(to);
+        let p = &self.scenario.processes[k];
+        self.log.processes.push(Transition {
+            time_s: t,
+            process: p.id.clone(),
+            kind: p.letter,
+            from,
+            to,
+            reason: reason.to_string(),
+        });
+    }
+
+    /// One step of scenario logic at time `t` (the state just reached): events,
+    /// process life cycles, arbitration, and the command for the next step.
+    /// `base` is the scheduled command; `previous` the last command issued.
+    pub fn command(
+        &mut self,
+        t: f64,
+        o: &Outputs,
+        state: &StateVec,
+        base: &Controls,
+        previous: &Controls,
+        model: &Model,
+    ) -> Controls {
+        let sc = self.scenario;
+        let dt = 2.0 * self.half_step_s;
+        // 1. events
+        for (i, e) in sc.events.iter().enumerate() {
+            let pre = e.if_event.is_none_or(|j| self.events[j].happened());
+            if event::update(e, &mut self.events[i], t, o, pre, self.half_step_s) {
+                self.log.events.push(Recognition {
+                    event: e.id.clone(),
+                    name: e.name.clone(),
+                    time_s: t,
+                    memorized: e.memorize.iter().map(|v| (*v, o[*v as usize])).collect(),
+                });
+                if e.stop && self.stop.is_none() {
+                    self.stop = Some((e.id.clone(), t));
+                }
+            }
+        }
+        // 2. opening and closing
+        for k in 0..sc.processes.len() {
+            let p = &sc.processes[k];
+            let st = self.procs[k].state();
+            if st == ProcessState::NotOpen {
+                if self.procs[k].open_at.is_none()
+                    && self.events[p.from].state == EventState::JustRecognized
+                {
+                    self.procs[k].open_at = Some(t + p.delay_s);
+                }
+                if let Some(at) = self.procs[k].open_at
+                    && t + self.half_step_s >= at
+                {
+                    self.open(k, t, o, state, previous);
+                    let reason = format!("source event {} recognised", sc.events[p.from].id);
+                    self.transition(k, t, ProcessState::Active, &reason);
+                }
+            } else if self.procs[k].is_open()
+                && let Some(to) = p.to
+                && self.events[to].state == EventState::JustRecognized
+            {
+                let reason = format!("target event {} recognised", sc.events[to].id);
+                self.transition(k, t, ProcessState::Closed, &reason);
+            }
+        }
+        // 3. arbitration: of open processes sharing a control, the highest priority runs
+        for k in 0..sc.processes.len() {
+            if !self.procs[k].is_open() {
+                continue;
+            }
+            let mine = sc.processes[k].controls();
+            if mine.is_empty() {
+                continue;
+            }
+            let blocker = (0..sc.processes.len()).find(|&j| {
+                j != k
+                    && self.procs[j].is_open()
+                    && sc.processes[j].priority > sc.processes[k].priority
+                    && sc.processes[j].controls().iter().any(|c| mine.contains(c))
+            });
+            match blocker {
+                Some(j) => {
+                    let reason = format!(
+                        "{} (priority {}) holds a shared control",
+                        sc.processes[j].id, sc.processes[j].priority
+                    );
+                    self.transition(k, t, ProcessState::Frozen, &reason);
+                    self.procs[k].task.synced = false;
+                }
+                None if self.procs[k].state() == ProcessState::Frozen => {
+                    self.transition(
+                        k,
+                        t,
+                        ProcessState::Active,
+                        "no higher-priority process holds its controls",
+                    );
+                }
+                None => {}
+            }
+        }
+        // 4. the command
+        let mut cmd = *base;
+        // controls a process has taken over keep their last commanded value when it closes
+        for (k, p) in sc.processes.iter().enumerate() {
+            if self.procs[k].state() != ProcessState::NotOpen {
+                for c in p.controls() {
+                    c.set(&mut cmd, c.get(previous));
+                }
+            }
+        }
+        cmd.rain = previous.rain;
+        cmd.runway_mu = previous.runway_mu;
+        cmd.wind_gates = previous.wind_gates;
+        let limits = &model.aircraft.controls;
+        let mut yaw_damper = 0.0;
+        for k in 0..sc.processes.len() {
+            let p = &sc.processes[k];
+            let st = self.procs[k].state();
+            match (&p.kind, st) {
+                (Kind::Wind { gate, intensity }, ProcessState::Active)
+                    if *gate < MAX_WIND_GATES && cmd.wind_gates[*gate].open_s.is_infinite() =>
+                {
+                    cmd.wind_gates[*gate] = WindGate {
+                        open_s: self.procs[k].opened_s,
+                        close_s: f64::INFINITY,
+                        scale: *intensity,
+                    };
+                }
+                (Kind::Wind { gate, .. }, ProcessState::Closed)
+                    if *gate < MAX_WIND_GATES && cmd.wind_gates[*gate].close_s.is_infinite() =>
+                {
+                    cmd.wind_gates[*gate].close_s = t;
+                }
+                (
+                    Kind::Rain {
+                        argument,
+                        table,
+                        offset,
+                    },
+                    ProcessState::Active,
+                ) => {
+                    let x = profile_arg(*argument, t, self.procs[k].opened_s, state, model);
+                    cmd.rain = (table.eval_1d(x) + offset).max(0.0);
+                }
+                (Kind::Rain { .. }, ProcessState::Closed) => cmd.rain = 0.0,
+                (Kind::Runway { mu }, ProcessState::Active) => cmd.runway_mu = Some(*mu),
+                (Kind::Runway { .. }, ProcessState::Closed) => cmd.runway_mu = None,
+                (
+                    Kind::Procedure {
+                        controls,
+                        mode,
+                        goal,
+                        rates_per_s,
+                    },
+                    ProcessState::Active,
+                ) => {
+                    let mut reached = true;
+                    for (j, c) in controls.iter().enumerate() {
+                        let current = c.get(previous);
+                        let value = match mode {
+                            Mode::Abs | Mode::Rel => {
+                                let target = if *mode == Mode::Rel {
+                                    self.procs[k].values[j] + goal
+                                } else {
+                                    *goal
+                                };
+                                let target = c.limit(limits).clamp(target);
+                                let step = rates_per_s[j] * dt;
+                                let v = current + (target - current).clamp(-step, step);
+                                reached &= (v - target).abs() <= 1e-12;
+                                v
+                            }
+                            Mode::Thr => {
+                                reached = false;
+                                let err = goal - o[Var::Ias as usize];
+                                let deadband = 0.5;
+                                let dir = if err > deadband {
+                                    1.0
+                                } else if err < -deadband {
+                                    -1.0
+                                } else {
+                                    0.0
+                                };
+                                c.limit(limits).clamp(current + dir * rates_per_s[j] * dt)
+                            }
+                        };
+                        c.set(&mut cmd, value);
+                    }
+                    if reached && p.to.is_none() {
+                        self.transition(k, t, ProcessState::Closed, "objective reached");
+                    }
+                }
+                (
+                    Kind::History {
+                        target: HistoryTarget::Control(c),
+                        table,
+                        offset,
+                        from_case_start,
+                    },
+                    ProcessState::Active,
+                ) => {
+                    let tt = if *from_case_start {
+                        t
+                    } else {
+                        t - self.procs[k].opened_s
+                    };
+                    c.set(&mut cmd, c.limit(limits).clamp(table.eval_1d(tt) + offset));
+                }
+                (Kind::Freeze(FreezeTarget::Control(c)), ProcessState::Active) => {
+                    c.set(
+                        &mut cmd,
+                        self.procs[k].values.first().copied().unwrap_or(0.0),
+                    );
+                }
+                (Kind::YawDamper { gain, washout_s }, ProcessState::Active) => {
+                    let r = state[ix::RATES + 2];
+                    let run = &mut self.procs[k];
+                    run.washout_lp += (r - run.washout_lp) * (dt / washout_s).min(1.0);
+                    // rudder + yaws the nose left: oppose the washed-out yaw rate
+                    yaw_damper += gain * (r - run.washout_lp);
+                }
+                _ => {}
+            }
+        }
+        // observers observe; tasks move their controls
+        for k in 0..sc.processes.len() {
+            if self.procs[k].state() != ProcessState::Active {
+                continue;
+            }
+            if let Kind::Observer(list) = &sc.processes[k].kind {
+                for (j, eo) in list.iter().enumerate() {
+                    let x = o[eo.variable as usize];
+                    let goal = match eo.goal {
+                        Goal::Constant(g) => Some(g),
+                        Goal::History(h) => self.history_value(h, t),
+                    };
+                    let Some(goal) = goal else { continue };
+                    let run = &mut self.procs[k].observers[j];
+                    eo.observe(run, t, x, goal, self.half_step_s);
+                }
+            }
+        }
+        for k in 0..sc.processes.len() {
+            if self.procs[k].state() != ProcessState::Active {
+                continue;
+            }
+            let Kind::Task(task) = &sc.processes[k].kind else {
+                continue;
+            };
+            if !self.procs[k].task.synced {
+                let values = task.controls.iter().map(|c| c.get(previous)).collect();
+                self.procs[k].task = TaskRun {
+                    values,
+                    next_update_s: vec![t; task.controls.len()],
+                    synced: true,
+                };
+            }
+            for (ci, c) in task.controls.iter().enumerate() {
+                let mut rate = 0.0;
+                for (j, p) in sc.processes.iter().enumerate() {
+                    if self.procs[j].state() != ProcessState::Active {
+                        continue;
+                    }
+                    if let Kind::Observer(list) = &p.kind {
+                        for (m, eo) in list.iter().enumerate() {
+                            if eo.task.is_none_or(|tk| tk == k) && feeds(eo.control, *c) {
+                                rate += eo.gain * self.procs[j].observers[m].error;
+                            }
+                        }
+                    }
+                }
+                let run = &mut self.procs[k].task;
+                let v = task.update(run, ci, t, rate, self.half_step_s);
+                let clamped = c.limit(limits).clamp(v);
+                run.values[ci] = clamped;
+                c.set(&mut cmd, clamped);
+            }
+        }
+        cmd.rudder = limits.rudder.clamp(cmd.rudder + yaw_damper);
+        cmd
+    }
+
+    /// The value of H process `h` now, if it is open.
+    fn history_value(&self, h: usize, t: f64) -> Option<f64> {
+        let run = &self.procs[h];
+        if !run.is_open() {
+            return None;
+        }
+        match &self.scenario.processes[h].kind {
+            Kind::History {
+                table,
+                offset,
+                from_case_start,
+                ..
+            } => {
+                let tt = if *from_case_start {
+                    t
+                } else {
+                    t - run.opened_s
+                };
+                Some(table.eval_1d(tt) + offset)
+            }
+            _ => None,
+        }
+    }
+
+    fn open(&mut self, k: usize, t: f64, _o: &Outputs, state: &StateVec, previous: &Controls) {
+        let p = &self.scenario.processes[k];
+        let run = &mut self.procs[k];
+        run.opened_s = t;
+        match &p.kind {
+            Kind::Procedure { controls, .. } => {
+                run.values = controls.iter().map(|c| c.get(previous)).collect()
+            }
+            Kind::Freeze(FreezeTarget::Control(c)) => run.values = vec![c.get(previous)],
+            Kind::Freeze(FreezeTarget::State(_)) => run.held_state = Some(*state),
+            Kind::Observer(list) => {
+                run.observers = vec![ObserverRun::default(); list.len()];
+                for r in &mut run.observers {
+                    r.reset(t);
+                }
+            }
+            Kind::Task(_) => run.task.synced = false,
+            Kind::YawDamper { .. } => run.washout_lp = state[ix::RATES + 2],
+            _ => {}
+        }
+    }
+
+    /// After a step: hold the frozen state variables (virtual freezing).
+    pub fn freeze_states(&self, sim: &mut Simulation<'_>) {
+        for (k, p) in self.scenario.processes.iter().enumerate() {
+            if self.procs[k].state() != ProcessState::Active {
+                continue;
+            }
+            let (Kind::Freeze(FreezeTarget::State(v)), Some(held)) =
+                (&p.kind, &self.procs[k].held_state)
+            else {
+                continue;
+            };
+            let x = &mut sim.state;
+            match v {
+                Var::AltMsl => x[ix::POS + 2] = held[ix::POS + 2],
+                Var::P => x[ix::RATES] = held[ix::RATES],
+                Var::Q => x[ix::RATES + 1] = held[ix::RATES + 1],
+                Var::R => x[ix::RATES + 2] = held[ix::RATES + 2],
+                Var::Tas => {
+                    let model = sim.model;
+                    let pos = Vector3::new(x[0], x[1], x[2]);
+                    let r_nb = crate::dynamics::model::ned_from_body(&[x[6], x[7], x[8], x[9]]);
+                    let wind_b = r_nb.transpose()
+                        * model
+                            .env
+                            .wind
+                            .sample_gated(sim.time_s, &pos, &sim.controls.wind_gates)
+                            .velocity_ned;
+                    let v = Vector3::new(x[3], x[4], x[5]);
+                    let air = v - wind_b;
+                    let target = {
+                        let hp = Vector3::new(held[0], held[1], held[2]);
+                        let hr = crate::dynamics::model::ned_from_body(&[
+                            held[6], held[7], held[8], held[9],
+                        ]);
+                        let hw = hr.transpose()
+                            * model
+                                .env
+                                .wind
+                                .sample_gated(sim.time_s, &hp, &sim.controls.wind_gates)
+                                .velocity_ned;
+                        (Vector3::new(held[3], held[4], held[5]) - hw).norm()
+                    };
+                    let now = air.norm();
+                    if now > 0.0 {
+                        let nv = air * (target / now) + wind_b;
+                        x[3] = nv.x;
+                        x[4] = nv.y;
+                        x[5] = nv.z;
+                    }
+                }
+                Var::Theta | Var::Phi | Var::Psi => {
+                    let r = crate::dynamics::model::ned_from_body(&[x[6], x[7], x[8], x[9]]);
+                    let (mut phi, mut theta, mut psi) = crate::dynamics::model::euler_from_dcm(&r);
+                    let rh = crate::dynamics::model::ned_from_body(&[
+                        held[6], held[7], held[8], held[9],
+                    ]);
+                    let (hphi, htheta, hpsi) = crate::dynamics::model::euler_from_dcm(&rh);
+                    match v {
+                        Var::Theta => theta = htheta,
+                        Var::Phi => phi = hphi,
+                        _ => psi = hpsi,
+                    }
+                    let q = crate::dynamics::model::quat_from_euler(phi, theta, psi);
+                    for i in 0..4 {
+                        x[ix::QUAT + i] = q[i];
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+
+    /// Closes the log at the end of a run: open processes are reported as such.
+    pub fn ending(&self, t: f64, diverged: Option<&Divergence>) -> Ending {
+        if let Some(d) = diverged {
+            let time_s = match d {
+                Divergence::NonFinite { time_s, .. } | Divergence::OutOfLimits { time_s, .. } => {
+                    *time_s
+                }
+            };
+            return Ending::Diverged {
+                reason: d.to_string(),
+                time_s,
+            };
+        }
+        if let Some((event, time_s)) = &self.stop {
+            return Ending::Stopped {
+                event: event.clone(),
+                time_s: *time_s,
+            };
+        }
+        match self.scenario.events.iter().find(|e| e.stop) {
+            Some(e) => Ending::TimeLimit {
+                time_s: t,
+                waiting_for: format!("{} ({})", e.id, e.name),
+            },
+            None => Ending::Completed,
+        }
+    }
+}
+
+fn profile_arg(arg: ProfileArg, t: f64, opened: f64, state: &StateVec, model: &Model) -> f64 {
+    match arg {
+        ProfileArg::TimeSinceOpen => t - opened,
+        ProfileArg::Time => t,
+        ProfileArg::Height => -state[ix::POS + 2],
+        ProfileArg::RunwayX => {
+            model
+                .env
+                .ground
+                .runway_xy(&Vector3::new(state[0], state[1], state[2]))
+                .0
+        }
+    }
+}

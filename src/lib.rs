@@ -10,6 +10,7 @@
 pub mod aircraft;
 pub mod dynamics;
 pub mod files;
+pub mod safety;
 pub mod scenario;
 pub mod simulate;
 pub mod units;

@@ -5,11 +5,11 @@
 //! src/safety/category.rs state it; "either side" is ±0.1 s, far outside
 //! the 1e-9 s comparison tolerance.
 
+use SafetyCategory::*;
+use SafetyColor::*;
 use recon::safety::{
     CategoryConfig, Residence, Run, SafetyCategory, SafetyColor, Spectrum, Threshold, categorize,
 };
-use SafetyCategory::*;
-use SafetyColor::*;
 
 /// A 100 s spectrum: green, with `(colour, start, end)` stays painted over it.
 fn spectrum(stays: &[(SafetyColor, f64, f64)]) -> Spectrum {
@@ -17,13 +17,25 @@ fn spectrum(stays: &[(SafetyColor, f64, f64)]) -> Spectrum {
     let mut t = 0.0;
     for &(color, start, end) in stays {
         if start > t {
-            runs.push(Run { color: Green, start_s: t, end_s: start });
+            runs.push(Run {
+                color: Green,
+                start_s: t,
+                end_s: start,
+            });
         }
-        runs.push(Run { color, start_s: start, end_s: end });
+        runs.push(Run {
+            color,
+            start_s: start,
+            end_s: end,
+        });
         t = end;
     }
     if t < 100.0 {
-        runs.push(Run { color: Green, start_s: t, end_s: 100.0 });
+        runs.push(Run {
+            color: Green,
+            start_s: t,
+            end_s: 100.0,
+        });
     }
     Spectrum { runs }
 }
@@ -39,7 +51,10 @@ fn category_i_and_ii_a_on_either_side_of_yellow_short() {
     assert_eq!(cat(&[(Yellow, 10.0, 15.0)]), Some(I)); // exactly 5 s: "short" is inclusive
     assert_eq!(cat(&[(Yellow, 10.0, 15.1)]), Some(IIa));
     // two short stays add up (residence = total)
-    assert_eq!(cat(&[(Yellow, 10.0, 13.0), (Yellow, 50.0, 53.0)]), Some(IIa));
+    assert_eq!(
+        cat(&[(Yellow, 10.0, 13.0), (Yellow, 50.0, 53.0)]),
+        Some(IIa)
+    );
 }
 
 #[test]
@@ -89,14 +104,44 @@ fn grey_is_ignored_and_all_grey_has_no_category() {
 #[test]
 fn thresholds_are_user_settings() {
     let stays = [(Yellow, 10.0, 13.0), (Yellow, 50.0, 53.0)];
-    let longest = CategoryConfig { residence: Residence::Longest, ..CategoryConfig::default() };
+    let longest = CategoryConfig {
+        residence: Residence::Longest,
+        ..CategoryConfig::default()
+    };
     assert_eq!(categorize(&spectrum(&stays), &longest), Some(I)); // longest stay 3 s ≤ 5 s
-    let absolute = CategoryConfig { yellow_short: Threshold::Seconds(2.9), ..CategoryConfig::default() };
-    assert_eq!(categorize(&spectrum(&[(Yellow, 10.0, 12.9)]), &absolute), Some(I));
-    assert_eq!(categorize(&spectrum(&[(Yellow, 10.0, 13.0)]), &absolute), Some(IIa));
-    let window = CategoryConfig { end_window: Threshold::Seconds(2.0), ..CategoryConfig::default() };
-    assert_eq!(categorize(&spectrum(&[(Yellow, 97.0, 98.1)]), &window), Some(IIa)); // inside the last 2 s
-    assert_eq!(categorize(&spectrum(&[(Yellow, 97.0, 97.9)]), &window), Some(I));
-    assert_eq!(categorize(&spectrum(&[(Red, 50.0, 51.0), (Yellow, 97.0, 98.1)]), &window), Some(III));
-    assert_eq!(categorize(&spectrum(&[(Red, 97.0, 98.1)]), &window), Some(IV));
+    let absolute = CategoryConfig {
+        yellow_short: Threshold::Seconds(2.9),
+        ..CategoryConfig::default()
+    };
+    assert_eq!(
+        categorize(&spectrum(&[(Yellow, 10.0, 12.9)]), &absolute),
+        Some(I)
+    );
+    assert_eq!(
+        categorize(&spectrum(&[(Yellow, 10.0, 13.0)]), &absolute),
+        Some(IIa)
+    );
+    let window = CategoryConfig {
+        end_window: Threshold::Seconds(2.0),
+        ..CategoryConfig::default()
+    };
+    assert_eq!(
+        categorize(&spectrum(&[(Yellow, 97.0, 98.1)]), &window),
+        Some(IIa)
+    ); // inside the last 2 s
+    assert_eq!(
+        categorize(&spectrum(&[(Yellow, 97.0, 97.9)]), &window),
+        Some(I)
+    );
+    assert_eq!(
+        categorize(
+            &spectrum(&[(Red, 50.0, 51.0), (Yellow, 97.0, 98.1)]),
+            &window
+        ),
+        Some(III)
+    );
+    assert_eq!(
+        categorize(&spectrum(&[(Red, 97.0, 98.1)]), &window),
+        Some(IV)
+    );
 }

@@ -364,6 +364,9 @@ mod tests {
     fn all_grey_or_empty_has_no_category() {
         let grey = Spectrum::from_samples(&[0.0, 1.0], &[Some(SafetyColor::Grey); 2]);
         assert_eq!(categorize(&grey, &CategoryConfig::default()), None);
-        assert_eq!(categorize(&Spectrum::default(), &CategoryConfig::default()), None);
+        assert_eq!(
+            categorize(&Spectrum::default(), &CategoryConfig::default()),
+            None
+        );
     }
 }

@@ -132,7 +132,9 @@ pub enum FuzzyError {
     BadNumber { name: &'static str, text: String },
     #[error("point {name} cannot be absent ('-'); only x_f1 and x_f2 can")]
     InnerAbsent { name: &'static str },
-    #[error("points must increase strictly (x_f1 < a < b < c < d < x_f2), but {lo_name} = {lo} is not below {hi_name} = {hi}")]
+    #[error(
+        "points must increase strictly (x_f1 < a < b < c < d < x_f2), but {lo_name} = {lo} is not below {hi_name} = {hi}"
+    )]
     NotIncreasing {
         lo_name: &'static str,
         lo: f64,
@@ -198,14 +200,7 @@ impl FuzzyPoints {
             }
             previous = Some((name, v));
         }
-        Ok(FuzzyPoints {
-            f1,
-            a,
-            b,
-            c,
-            d,
-            f2,
-        })
+        Ok(FuzzyPoints { f1, a, b, c, d, f2 })
     }
 
     /// Parses `"x_f1 a b c d x_f2 unit"` (see the module docs), returning
@@ -439,15 +434,16 @@ fn parse_entries(
     for (k, entry) in file.constraints.into_iter().enumerate() {
         let key = format!("constraints[{k}].points");
         let (line, column) = line_col(source, entry.points.span().start);
-        let points = FuzzyPoints::parse_for(entry.variable, entry.points.get_ref()).map_err(
-            |e| FileError {
-                path: path.to_path_buf(),
-                line: Some(line),
-                column: Some(column),
-                key: Some(key.clone()),
-                message: e.to_string(),
-            },
-        )?;
+        let points =
+            FuzzyPoints::parse_for(entry.variable, entry.points.get_ref()).map_err(|e| {
+                FileError {
+                    path: path.to_path_buf(),
+                    line: Some(line),
+                    column: Some(column),
+                    key: Some(key.clone()),
+                    message: e.to_string(),
+                }
+            })?;
         for (name, id) in [("from", &entry.from), ("to", &entry.to)] {
             if id.trim().is_empty() {
                 return Err(FileError {
@@ -539,12 +535,37 @@ mod tests {
         let err = |s: &str| FuzzyPoints::parse(s).unwrap_err();
         assert!(matches!(err("1 2 3 4 5 6"), E::TokenCount { found: 6 }));
         assert!(matches!(err(""), E::TokenCount { found: 0 }));
-        assert!(matches!(err("1 2 x 4 5 6 deg"), E::BadNumber { name: "b", .. }));
-        assert!(matches!(err("1 2 nan 4 5 6 deg"), E::BadNumber { name: "b", .. }));
-        assert!(matches!(err("1 2 inf 4 5 6 deg"), E::BadNumber { name: "b", .. }));
-        assert!(matches!(err("1 - 3 4 5 6 deg"), E::InnerAbsent { name: "a" }));
-        assert!(matches!(err("1 2 3 3 5 6 deg"), E::NotIncreasing { lo_name: "b", hi_name: "c", .. }));
-        assert!(matches!(err("45 -15 -10 10 15 45 deg"), E::NotIncreasing { lo_name: "x_f1", .. }));
+        assert!(matches!(
+            err("1 2 x 4 5 6 deg"),
+            E::BadNumber { name: "b", .. }
+        ));
+        assert!(matches!(
+            err("1 2 nan 4 5 6 deg"),
+            E::BadNumber { name: "b", .. }
+        ));
+        assert!(matches!(
+            err("1 2 inf 4 5 6 deg"),
+            E::BadNumber { name: "b", .. }
+        ));
+        assert!(matches!(
+            err("1 - 3 4 5 6 deg"),
+            E::InnerAbsent { name: "a" }
+        ));
+        assert!(matches!(
+            err("1 2 3 3 5 6 deg"),
+            E::NotIncreasing {
+                lo_name: "b",
+                hi_name: "c",
+                ..
+            }
+        ));
+        assert!(matches!(
+            err("45 -15 -10 10 15 45 deg"),
+            E::NotIncreasing {
+                lo_name: "x_f1",
+                ..
+            }
+        ));
         assert!(matches!(err("1 2 3 4 5 6 furlong"), E::Unit(_)));
         let e = FuzzyPoints::parse_for(Var::Nz, "-2.5 0.25 0.5 1.5 1.75 3.75 -").unwrap_err();
         assert!(matches!(e, E::WrongDimension { .. }), "{e}");
@@ -556,8 +577,18 @@ mod tests {
         let set = ConstraintSet {
             outside_validity: OutsideValidity::None,
             constraints: vec![
-                FuzzyConstraint { var: Var::Alpha, points: alpha_e1_e8(), from: "E1".into(), to: "E8".into() },
-                FuzzyConstraint { var: Var::Alpha, points: alpha_e1_e8(), from: "E8".into(), to: "E99".into() },
+                FuzzyConstraint {
+                    var: Var::Alpha,
+                    points: alpha_e1_e8(),
+                    from: "E1".into(),
+                    to: "E8".into(),
+                },
+                FuzzyConstraint {
+                    var: Var::Alpha,
+                    points: alpha_e1_e8(),
+                    from: "E8".into(),
+                    to: "E99".into(),
+                },
             ],
         };
         let resolved = set.resolve(|id| match id {
@@ -583,9 +614,17 @@ mod tests {
         let e = parse_constraints(Path::new("c.toml"), src).unwrap_err();
         assert_eq!(e.line, Some(11));
         assert_eq!(e.key.as_deref(), Some("constraints[1].points"));
-        let e = parse_constraints(Path::new("c.toml"), "[[constraints]]\nvariable = \"alfa\"\n").unwrap_err();
+        let e = parse_constraints(
+            Path::new("c.toml"),
+            "[[constraints]]\nvariable = \"alfa\"\n",
+        )
+        .unwrap_err();
         assert_eq!(e.line, Some(2));
-        assert!(e.message.contains("unknown flight variable"), "{}", e.message);
+        assert!(
+            e.message.contains("unknown flight variable"),
+            "{}",
+            e.message
+        );
         let e = parse_constraints(Path::new("c.toml"), "[[constraints]]\nvariable = \"alpha\"\nfrom = \"E1\"\nto = \"E8\"\npoints = \"1 2 3 4 5 6 deg\"\ncolour = 1\n").unwrap_err();
         assert_eq!(e.line, Some(6));
     }

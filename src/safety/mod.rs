@@ -27,7 +27,9 @@ pub mod fuzzy;
 pub mod spectrum;
 pub mod window;
 
-pub use category::{CategoryConfig, Residence, Residences, SafetyCategory, Threshold, categorize, residences};
+pub use category::{
+    CategoryConfig, Residence, Residences, SafetyCategory, Threshold, categorize, residences,
+};
 pub use fuzzy::{
     ConstraintSet, FuzzyConstraint, FuzzyError, FuzzyPoints, OutsideValidity, SafetyColor,
     TimedConstraint, load_constraints, parse_constraints,

@@ -312,7 +312,11 @@ impl Grader {
                 self.vars.push(c.var);
             }
         }
-        let mut partial = Vec::with_capacity(if self.keep_partial { self.vars.len() } else { 0 });
+        let mut partial = Vec::with_capacity(if self.keep_partial {
+            self.vars.len()
+        } else {
+            0
+        });
         let mut missing = Vec::new();
         for &var in &self.vars {
             let values = flight.values(var);
@@ -428,8 +432,16 @@ mod tests {
         assert_eq!(
             s.runs,
             vec![
-                Run { color: Green, start_s: 0.0, end_s: 2.0 },
-                Run { color: Red, start_s: 3.0, end_s: 5.0 },
+                Run {
+                    color: Green,
+                    start_s: 0.0,
+                    end_s: 2.0
+                },
+                Run {
+                    color: Red,
+                    start_s: 3.0,
+                    end_s: 5.0
+                },
             ]
         );
         // exact: sums of small integers
@@ -440,7 +452,14 @@ mod tests {
         assert_eq!(s.color_at(5.1), None);
         assert_eq!(s.color_at(-0.1), None);
         let one = Spectrum::from_samples(&[7.0], &[Some(Black)]);
-        assert_eq!(one.runs, vec![Run { color: Black, start_s: 7.0, end_s: 7.0 }]);
+        assert_eq!(
+            one.runs,
+            vec![Run {
+                color: Black,
+                start_s: 7.0,
+                end_s: 7.0
+            }]
+        );
         assert!(one.contains(Black));
         assert!(Spectrum::from_samples(&[], &[]).runs.is_empty());
     }
@@ -467,11 +486,25 @@ mod tests {
         };
         assert_eq!(
             colors(&g.partial[0].spectrum),
-            [Some(Yellow), Some(Yellow), Some(Green), Some(Green), Some(Grey), Some(Green)]
+            [
+                Some(Yellow),
+                Some(Yellow),
+                Some(Green),
+                Some(Green),
+                Some(Grey),
+                Some(Green)
+            ]
         );
         assert_eq!(
             colors(&g.integral),
-            [Some(Yellow), Some(Yellow), Some(Red), Some(Green), Some(Green), Some(Black)]
+            [
+                Some(Yellow),
+                Some(Yellow),
+                Some(Red),
+                Some(Green),
+                Some(Green),
+                Some(Black)
+            ]
         );
         assert!(g.missing.is_empty());
     }
@@ -485,7 +518,9 @@ mod tests {
             ([0.0, f64::NAN, 1.0], "not a finite"),
             ([0.0, 2.0, 1.0], "goes back"),
         ] {
-            let e = g.grade(&Series::new(&t).with(Var::Alpha, &x), &c).unwrap_err();
+            let e = g
+                .grade(&Series::new(&t).with(Var::Alpha, &x), &c)
+                .unwrap_err();
             assert!(e.to_string().contains(want), "{e}");
         }
         let e = g

@@ -126,9 +126,13 @@ impl SafetyWindow {
 /// A window that cannot be drawn.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum WindowError {
-    #[error("the window names factor '{name}', which the tree does not vary (its factors: {known})")]
+    #[error(
+        "the window names factor '{name}', which the tree does not vary (its factors: {known})"
+    )]
     UnknownFactor { name: String, known: String },
-    #[error("factor '{name}' takes only one value ({value}) in the tree: a window needs a factor that is varied")]
+    #[error(
+        "factor '{name}' takes only one value ({value}) in the tree: a window needs a factor that is varied"
+    )]
     NotVaried { name: String, value: f64 },
     #[error("factor '{name}' has no values: the tree has no branches")]
     NoBranches { name: String },
@@ -265,7 +269,12 @@ pub fn safety_windows<S: AsRef<str>>(
         let fixed = key
             .iter()
             .zip(&others)
-            .map(|(&vi, &k)| (names[k].to_string(), values[k].get(vi).copied().unwrap_or(f64::NAN)))
+            .map(|(&vi, &k)| {
+                (
+                    names[k].to_string(),
+                    values[k].get(vi).copied().unwrap_or(f64::NAN),
+                )
+            })
             .collect();
         windows.push(SafetyWindow {
             rows_factor: spec.rows.clone(),

@@ -22,7 +22,7 @@ fn quat(x: &StateVec) -> [f64; 4] {
 fn torque_free_rigid_body_conserves_momentum_and_energy() {
     let mut ac = commuter();
     ac.aero.axes = Default::default();
-    let zero = Table::new_1d(vec![0.0, 1.0], vec![0.0, 0.0]).unwrap();
+    let zero = Table::new(vec![vec![0.0, 1.0], vec![0.0, 1.0]], vec![0.0; 4]).unwrap();
     for e in &mut ac.engines {
         e.thrust_n = Table::new(
             vec![vec![0.0, 1.0], vec![0.0, 1.0], vec![0.0, 1.0]],
@@ -299,10 +299,12 @@ fn left_engine_failure_yaws_left_with_the_thrust_moment_t_y() {
 #[test]
 fn strut_loads_sum_to_the_weight_at_rest() {
     let model = model_at_weight_lb(10429.0);
-    let mut c = Controls::default();
-    c.engine_running = [false; MAX_ENGINES];
-    c.brake_left = 1.0;
-    c.brake_right = 1.0;
+    let c = Controls {
+        engine_running: [false; MAX_ENGINES],
+        brake_left: 1.0,
+        brake_right: 1.0,
+        ..Controls::default()
+    };
     let t = trim_on_ground(&model, 0.0, &c).unwrap();
     let parts = model.forces(0.0, &t.state, &c);
     let weight = model.mass.mass_kg

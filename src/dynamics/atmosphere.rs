@@ -68,6 +68,23 @@ pub fn geopotential_m(h_geometric_m: f64) -> f64 {
 }
 
 impl Atmosphere {
+    /// True for the standard atmosphere (no offsets): then pressure altitude is the
+    /// geopotential height itself.
+    #[inline]
+    pub fn is_standard(&self) -> bool {
+        self.delta_t_k == 0.0 && self.sea_level_pressure_pa == P0_PA
+    }
+
+    /// ISA pressure altitude at geometric height `h_m` (m), given the static pressure there.
+    #[inline]
+    pub fn pressure_altitude_at(&self, h_m: f64, pressure_pa: f64) -> f64 {
+        if self.is_standard() {
+            geopotential_m(h_m)
+        } else {
+            pressure_altitude_m(pressure_pa)
+        }
+    }
+
     /// Air at geometric height `h_m` above MSL.
     pub fn at(&self, h_m: f64) -> AirState {
         let hg = geopotential_m(h_m);
@@ -213,11 +230,12 @@ mod tests {
         let v = kt(150.0);
         let m = v / sl.speed_of_sound_m_s;
         assert!((cas_from_mach(m, sl.pressure_pa) - v).abs() < 1e-9);
-        // 150 kt CAS at 10,000 ft ISA is 172.7 kt TAS (E6-B / standard tables: 172–173 kt)
+        // 150 kt CAS at 10,000 ft ISA: the standard CAS–EAS compressibility chart gives
+        // EAS ≈ 149.6 kt, and ICAO Doc 7488's density ratio σ = 0.7385 gives TAS = EAS/√σ ≈ 174.1 kt
         let air = atm.at(geometric_from_geopotential(ft(10_000.0)));
         let tas = tas_from_cas(v, &air);
         assert!(
-            (crate::units::to_kt(tas) - 172.7).abs() < 0.5,
+            (crate::units::to_kt(tas) - 174.1).abs() < 0.3,
             "tas {}",
             crate::units::to_kt(tas)
         );

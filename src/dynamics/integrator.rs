@@ -52,6 +52,9 @@ pub struct Simulation<'m> {
     /// Actual control positions (after the actuators).
     pub controls: Controls,
     steps: u64,
+    start_s: f64,
+    /// The guarded variables' limits in SI (looked up once, not per step).
+    guard_limits: [(f64, f64); GUARDED.len()],
 }
 
 #[inline]
@@ -111,13 +114,24 @@ pub fn clamp_controls(c: &Controls, limits: &ControlLimits) -> Controls {
 
 impl<'m> Simulation<'m> {
     pub fn new(model: &'m Model, state: StateVec, controls: Controls, dt_s: f64) -> Simulation<'m> {
+        let guard_limits = GUARDED.map(|(var, factor)| {
+            let (lo, hi) = var.range_si();
+            let (lo, hi) = if lo < 0.0 {
+                (lo * factor, hi * factor)
+            } else {
+                (lo, hi * factor)
+            };
+            if var == Var::U { (-hi, hi) } else { (lo, hi) }
+        });
         Simulation {
+            guard_limits,
             model,
             time_s: 0.0,
             dt_s,
             state,
             controls: clamp_controls(&controls, &model.aircraft.controls),
             steps: 0,
+            start_s: 0.0,
         }
     }
 
@@ -141,7 +155,8 @@ impl<'m> Simulation<'m> {
         let mut next = x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
         normalize_quaternion(&mut next);
         self.steps += 1;
-        self.time_s = t + dt;
+        // time from the step count: no drift from summing dt
+        self.time_s = self.start_s + self.steps as f64 * dt;
         if let Some(index) = (0..N_STATE).find(|&i| !next[i].is_finite()) {
             self.state = next;
             return Err(Divergence::NonFinite {
@@ -173,14 +188,7 @@ impl<'m> Simulation<'m> {
             x[ix::RATES + 2],
             height,
         ];
-        for ((var, factor), value) in GUARDED.iter().zip(values) {
-            let (lo, hi) = var.range_si();
-            let (lo, hi) = if lo < 0.0 {
-                (lo * factor, hi * factor)
-            } else {
-                (lo, hi * factor)
-            };
-            let (lo, hi) = if *var == Var::U { (-hi, hi) } else { (lo, hi) };
+        for (((var, _), value), (lo, hi)) in GUARDED.iter().zip(values).zip(self.guard_limits) {
             if value < lo || value > hi {
                 let spec = var.spec();
                 return Err(Divergence::OutOfLimits {

@@ -15,6 +15,7 @@ pub mod aircraft;
 pub mod dynamics;
 pub mod files;
 pub mod pilot;
+pub mod safety;
 pub mod scenario;
 pub mod simulate;
 pub mod units;

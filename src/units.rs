@@ -177,6 +177,14 @@ const UNITS: &[(&[&str], Unit)] = &[
         u("ft/s2", Dimension::Acceleration, FT_M),
     ),
     (&["g", "G"], u("g", Dimension::Acceleration, G0_M_S2)),
+    (
+        &["kt/s", "kts/s"],
+        u("kt/s", Dimension::Acceleration, NMI_M / 3600.0),
+    ),
+    (
+        &["km/h/s"],
+        u("km/h/s", Dimension::Acceleration, 1000.0 / 3600.0),
+    ),
     (&["m/s3", "m/s^3"], u("m/s3", Dimension::Jerk, 1.0)),
     // angle
     (

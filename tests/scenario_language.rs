@@ -1,0 +1,269 @@
+//! The scenario language as a user writes it: validation before any run, and the
+//! semantics of priorities, REL/ABS/THR goals, delays and stop events, each checked
+//! against the value the seed's definitions give (seed 001 frames (5), (11), (20)).
+
+mod common;
+
+use common::repo;
+use recon::scenario::Case;
+use recon::simulate::{self, RunStatus};
+use recon::vars::Var;
+
+const HEAD: &str = r#"
+[case]
+aircraft = "AIRCRAFT"
+
+[initial]
+mode = "trim"
+cas = "140 kt"
+altitude = "5000 ft"
+flap = "0 deg"
+gear = "up"
+
+[output]
+duration_s = 6.0
+rate_hz = 100.0
+variables = ["time", "elevator", "ias", "throttle_1"]
+"#;
+
+fn case(body: &str) -> Result<Case, String> {
+    let dir = std::env::temp_dir().join(format!(
+        "recon-lang-{}-{:x}",
+        std::process::id(),
+        fxhash(body)
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("case.toml");
+    let text = format!("{HEAD}{body}").replace(
+        "AIRCRAFT",
+        &repo()
+            .join("cases/aircraft/commuter.toml")
+            .display()
+            .to_string(),
+    );
+    std::fs::write(&path, text).unwrap();
+    let c = Case::load(&path).map_err(|e| e.to_string());
+    std::fs::remove_dir_all(&dir).unwrap();
+    c
+}
+
+fn fxhash(s: &str) -> u64 {
+    s.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
+    })
+}
+
+const EVENTS: &str = r#"
+[[events]]
+id = "E1"
+name = "start"
+when = "time >= 0 s"
+
+[[events]]
+id = "E2"
+name = "one second"
+when = "time >= 1 s"
+
+[[events]]
+id = "E3"
+name = "three seconds"
+when = "time >= 3 s"
+"#;
+
+fn at(flight: &recon::simulate::Flight, var: Var, t: f64) -> f64 {
+    let times = flight.column(Var::Time).unwrap();
+    let k = times.iter().position(|x| (x - t).abs() < 1e-6).unwrap();
+    flight.column(var).unwrap()[k]
+}
+
+#[test]
+fn validation_names_the_element_and_its_line() {
+    let cases = [
+        (
+            "[[processes]]\nkind = \"procedure\"\nid = \"P1\"\nfrom = \"E7\"\ncontrols = [\"elevator\"]\ngoal = \"1 deg\"\n",
+            "unknown source event 'E7'",
+            "processes[0].from",
+        ),
+        (
+            "[[events]]\nid = \"E4\"\nname = \"x\"\nif_event = \"E9\"\nwhen = \"time > 0 s\"\n",
+            "unknown event 'E9'",
+            "events[3].if_event",
+        ),
+        (
+            "[[events]]\nid = \"E4\"\nname = \"a\"\nif_event = \"E5\"\nwhen = \"time > 0 s\"\n[[events]]\nid = \"E5\"\nname = \"b\"\nif_event = \"E4\"\nwhen = \"time > 0 s\"\n",
+            "if-event cycle",
+            "events[3].if_event",
+        ),
+        (
+            "[[events]]\nid = \"E4\"\nname = \"a\"\nwhen = \"ias > 5 deg\"\n",
+            "the variable needs a unit of velocity",
+            "events[3].when",
+        ),
+        (
+            "[[processes]]\nkind = \"procedure\"\nid = \"P1\"\nfrom = \"E1\"\ncontrols = [\"elevator\"]\ngoal = \"1 deg\"\n[[processes]]\nkind = \"task\"\nid = \"T1\"\nfrom = \"E1\"\ncontrols = [\"elevator\"]\n",
+            "both drive Elevator with priority 10",
+            "processes[1].priority",
+        ),
+        (
+            "[[processes]]\nkind = \"procedure\"\nid = \"P1\"\nfrom = \"E1\"\ncontrols = [\"elevator\"]\ngoal = \"1 kt\"\n",
+            "angle",
+            "processes[0].goal",
+        ),
+        (
+            "[[processes]]\nkind = \"sorcery\"\nid = \"X\"\nfrom = \"E1\"\n",
+            "unknown variant `sorcery`",
+            "",
+        ),
+    ];
+    for (body, needle, key) in cases {
+        let e = case(&format!("{EVENTS}{body}")).unwrap_err();
+        assert!(e.contains(needle), "{e}");
+        assert!(e.contains("case.toml:"), "no file:line in {e}");
+        if !key.is_empty() {
+            assert!(e.contains(&format!("key '{key}'")), "{e}");
+        }
+    }
+}
+
+/// Of two open processes sharing a control the higher priority runs and the other is
+/// frozen; when the higher one closes the lower one resumes (seed 001, frame (11)).
+#[test]
+fn priority_freezes_the_lower_process_and_abs_rel_goals() {
+    let body = format!(
+        "{EVENTS}{}",
+        r#"
+[[processes]]
+kind = "procedure"
+id = "P1"
+name = "elevator to -2 deg, absolute"
+from = "E1"
+to = "E3"
+controls = ["elevator"]
+mode = "ABS"
+goal = "-2 deg"
+rate = "fast"
+priority = 5
+
+[[processes]]
+kind = "procedure"
+id = "P2"
+name = "elevator up by 1 deg, relative, after 1 s + 0.5 s delay"
+from = "E2"
+to = "E3"
+delay_s = 0.5
+controls = ["elevator"]
+mode = "REL"
+goal = "1 deg"
+rate = "fast"
+priority = 20
+"#
+    );
+    let c = case(&body).unwrap();
+    let (flight, summary, log) = simulate::run(&c).unwrap();
+    assert_eq!(summary.status, RunStatus::Completed);
+    let deg = |x: f64| x.to_degrees();
+    // P1 (ABS) reaches -2 deg at 40 deg/s within 0.1 s
+    assert!((deg(at(&flight, Var::Elevator, 1.0)) + 2.0).abs() < 1e-9);
+    // P2 opens at 1.5 s (E2 at 1.0 s + τ 0.5 s) from -2 deg: REL goal -2 + 1 = -1 deg
+    let p2 = log
+        .processes
+        .iter()
+        .find(|p| p.process == "P2" && p.reason.contains("source"))
+        .unwrap();
+    assert!(
+        (p2.time_s - 1.5).abs() < 0.011,
+        "P2 opened at {}",
+        p2.time_s
+    );
+    assert!((deg(at(&flight, Var::Elevator, 1.49)) + 2.0).abs() < 1e-9);
+    assert!((deg(at(&flight, Var::Elevator, 2.5)) + 1.0).abs() < 1e-9);
+    let frozen = log
+        .processes
+        .iter()
+        .find(|p| p.process == "P1" && p.reason.contains("P2"))
+        .unwrap();
+    assert!((frozen.time_s - 1.5).abs() < 0.011);
+    // at E3 both close; the elevator keeps the last commanded value
+    assert!((deg(at(&flight, Var::Elevator, 5.0)) + 1.0).abs() < 1e-9);
+}
+
+/// THR (seed 001 frame (11)): the power levers hold an airspeed. On the ground, where the
+/// levers set the speed directly (in the air the elevator does), a taxi at 30 kt.
+#[test]
+fn thr_procedure_holds_the_airspeed() {
+    let body = format!(
+        "{EVENTS}{}",
+        r#"
+[[processes]]
+kind = "procedure"
+id = "P1"
+name = "taxi at 30 kt by throttles"
+from = "E1"
+controls = ["throttle"]
+mode = "THR"
+goal = "30 kt"
+rate = "medium"
+"#
+    )
+    .replace("duration_s = 6.0", "duration_s = 60.0")
+    .replace("mode = \"trim\"\ncas = \"140 kt\"\naltitude = \"5000 ft\"\nflap = \"0 deg\"\ngear = \"up\"", "mode = \"ground\"\nbrakes = 0.0");
+    let (flight, _, _) = simulate::run(&case(&body).unwrap()).unwrap();
+    let ias = flight.column(Var::Ias).unwrap();
+    let times = flight.column(Var::Time).unwrap();
+    // after 30 s the speed stays within the deadband (±0.5 m/s ≈ ±1 kt) plus the overshoot of a
+    // lever moving at 25 %/s against a 1-2 s spool lag: ±3 kt
+    for (t, v) in times.iter().zip(&ias) {
+        if *t > 30.0 {
+            let kt = recon::units::to_kt(*v);
+            assert!((kt - 30.0).abs() < 3.0, "IAS {kt} kt at {t} s");
+        }
+    }
+}
+
+/// A scenario whose stop event is never recognised ends at its time limit with that status.
+#[test]
+fn an_unreached_stop_event_ends_at_the_time_limit() {
+    let body = format!(
+        "{EVENTS}[[events]]\nid = \"E99\"\nname = \"stop\"\nwhen = \"ias > 400 kt\"\nstop = true\n"
+    );
+    let (_, summary, log) = simulate::run(&case(&body).unwrap()).unwrap();
+    match summary.status {
+        RunStatus::TimeLimit {
+            time_s,
+            waiting_for,
+        } => {
+            assert!((time_s - 6.0).abs() < 1e-9);
+            assert!(waiting_for.contains("E99"));
+        }
+        other => panic!("expected a time limit, got {other:?}"),
+    }
+    // E1..E3 were recognised on the step where their criterion first held
+    let times: Vec<f64> = log.events.iter().map(|r| r.time_s).collect();
+    assert_eq!(times.len(), 3);
+    assert!(
+        (times[1] - 1.0).abs() < 0.011 && (times[2] - 3.0).abs() < 0.011,
+        "{times:?}"
+    );
+}
+
+/// A stop event ends the run where it is recognised; memorised variables are logged.
+#[test]
+fn a_stop_event_ends_the_run_and_memorises_variables() {
+    let body = format!(
+        "{EVENTS}[[events]]\nid = \"E99\"\nname = \"stop\"\nif_event = \"E3\"\nwhen = \"time >= 0 s\"\ndelay_s = 1.0\nstop = true\nmemorize = [\"ias\", \"alt_msl\"]\n"
+    );
+    let (flight, summary, log) = simulate::run(&case(&body).unwrap()).unwrap();
+    match &summary.status {
+        RunStatus::Stopped { event, time_s } => {
+            assert_eq!(event, "E99");
+            assert!((time_s - 4.0).abs() < 0.011, "{time_s}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let stop = log.events.iter().find(|r| r.event == "E99").unwrap();
+    assert_eq!(stop.memorized.len(), 2);
+    // trimmed at 140 kt: the memorised IAS is 140 kt within the drift of 4 s of trimmed flight
+    assert!((recon::units::to_kt(stop.memorized[0].1) - 140.0).abs() < 0.05);
+    let last_t = *flight.column(Var::Time).unwrap().last().unwrap();
+    assert!((last_t - 4.0).abs() < 0.011);
+}

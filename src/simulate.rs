@@ -245,7 +245,7 @@ pub fn run(case: &Case) -> Result<(Flight, RunSummary, RunLog), SimError> {
         command = executor.command(t, &o, &sim.state, &base, &command, &model);
         if executor.stopped().is_some() {
             if step > 1 && (step - 1) % every != 0 {
-                record(&o, &mut flight);
+                record(&sim.outputs(), &mut flight);
             }
             break;
         }
@@ -256,9 +256,11 @@ pub fn run(case: &Case) -> Result<(Flight, RunSummary, RunLog), SimError> {
             break;
         }
         executor.freeze_states(&mut sim);
-        o = sim.outputs();
         if step % every == 0 {
+            o = sim.outputs();
             record(&o, &mut flight);
+        } else {
+            o = sim.observe();
         }
     }
     let wall = started.elapsed().as_secs_f64();

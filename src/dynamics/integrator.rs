@@ -173,6 +173,11 @@ impl<'m> Simulation<'m> {
         self.model.outputs(self.time_s, &self.state, &self.controls)
     }
 
+    /// All vocabulary variables but latitude and longitude (see [`Model::observe`]).
+    pub fn observe(&self) -> Outputs {
+        self.model.observe(self.time_s, &self.state, &self.controls)
+    }
+
     fn check_limits(&self) -> Result<(), Divergence> {
         let x = &self.state;
         let speed = x.fixed_rows::<3>(ix::VEL).norm();

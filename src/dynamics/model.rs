@@ -441,7 +441,6 @@ impl Model {
         if let Some(o) = out {
             let specific_force = (f_aero + f_thrust + f_gear) / mass;
             let (phi, theta, psi) = euler_from_dcm(&r_nb);
-            let (lat, lon, alt_geo) = self.env.plane.geodetic_from_ned(&pos);
             let (rx, ry) = ground.runway_xy(&pos);
             let gs = (vel_ned.x * vel_ned.x + vel_ned.y * vel_ned.y).sqrt();
             let vel_air_ned = r_nb * vel_air_b;
@@ -459,7 +458,6 @@ impl Model {
             set(o, Var::North, pos.x);
             set(o, Var::East, pos.y);
             set(o, Var::AltMsl, h_msl);
-            let _ = alt_geo;
             set(o, Var::HeightAgl, height_agl);
             set(o, Var::PressureAlt, hp);
             set(
@@ -471,8 +469,9 @@ impl Model {
                     height_agl
                 },
             );
-            set(o, Var::Latitude, lat.to_radians());
-            set(o, Var::Longitude, lon.to_radians());
+            // geodetic position: filled by `outputs` (an ECEF iteration, not needed every step)
+            set(o, Var::Latitude, f64::NAN);
+            set(o, Var::Longitude, f64::NAN);
             set(o, Var::RunwayX, rx);
             set(o, Var::RunwayY, ry);
             set(o, Var::VelNorth, vel_ned.x);
@@ -594,6 +593,19 @@ impl Model {
 
     /// All vocabulary variables at a state.
     pub fn outputs(&self, t: f64, x: &StateVec, u: &Controls) -> Outputs {
+        let mut o = self.observe(t, x, u);
+        let (lat, lon, _) = self
+            .env
+            .plane
+            .geodetic_from_ned(&Vector3::new(x[0], x[1], x[2]));
+        o[Var::Latitude as usize] = lat.to_radians();
+        o[Var::Longitude as usize] = lon.to_radians();
+        o
+    }
+
+    /// Every vocabulary variable except the geodetic position (latitude and longitude
+    /// are NaN): what the scenario executor observes after each step.
+    pub fn observe(&self, t: f64, x: &StateVec, u: &Controls) -> Outputs {
         let mut o = [0.0; N_VARS];
         self.derivatives(t, x, u, Some(&mut o), None);
         o

@@ -88,10 +88,40 @@ pub struct Executor<'s> {
     pub log: RunLog,
     half_step_s: f64,
     stop: Option<(String, f64)>,
+    /// A process opened, closed, froze or resumed since arbitration last ran.
+    dirty: bool,
+    /// For each task process and each of its controls: the (observer process,
+    /// elementary observer) pairs that feed it.
+    feeds: Vec<Vec<Vec<(usize, usize)>>>,
 }
 
 impl<'s> Executor<'s> {
     pub fn new(scenario: &'s Scenario, dt_s: f64) -> Executor<'s> {
+        let feeds = scenario
+            .processes
+            .iter()
+            .enumerate()
+            .map(|(k, p)| match &p.kind {
+                Kind::Task(task) => task
+                    .controls
+                    .iter()
+                    .map(|c| {
+                        let mut list = Vec::new();
+                        for (j, q) in scenario.processes.iter().enumerate() {
+                            if let Kind::Observer(obs) = &q.kind {
+                                for (m, eo) in obs.iter().enumerate() {
+                                    if eo.task.is_none_or(|tk| tk == k) && feeds(eo.control, *c) {
+                                        list.push((j, m));
+                                    }
+                                }
+                            }
+                        }
+                        list
+                    })
+                    .collect(),
+                _ => Vec::new(),
+            })
+            .collect();
         Executor {
             scenario,
             events: vec![EventRun::default(); scenario.events.len()],
@@ -99,6 +129,8 @@ impl<'s> Executor<'s> {
             log: RunLog::default(),
             half_step_s: 0.5 * dt_s,
             stop: None,
+            dirty: false,
+            feeds,
         }
     }
 
@@ -123,6 +155,7 @@ impl<'s> Executor<'s> {
             return;
         }
         self.procs[k].state = Some(to);
+        self.dirty = true;
         let p = &self.scenario.processes[k];
         self.log.processes.push(Transition {
             time_s: t,
@@ -189,7 +222,12 @@ impl<'s> Executor<'s> {
             }
         }
         // 3. arbitration: of open processes sharing a control, the highest priority runs
+        // (recomputed only when a process changed state)
+        let rearbitrate = std::mem::take(&mut self.dirty);
         for k in 0..sc.processes.len() {
+            if !rearbitrate {
+                break;
+            }
             if !self.procs[k].is_open() {
                 continue;
             }
@@ -382,16 +420,12 @@ impl<'s> Executor<'s> {
             }
             for (ci, c) in task.controls.iter().enumerate() {
                 let mut rate = 0.0;
-                for (j, p) in sc.processes.iter().enumerate() {
+                for &(j, m) in &self.feeds[k][ci] {
                     if self.procs[j].state() != ProcessState::Active {
                         continue;
                     }
-                    if let Kind::Observer(list) = &p.kind {
-                        for (m, eo) in list.iter().enumerate() {
-                            if eo.task.is_none_or(|tk| tk == k) && feeds(eo.control, *c) {
-                                rate += eo.gain * self.procs[j].observers[m].error;
-                            }
-                        }
+                    if let Kind::Observer(list) = &sc.processes[j].kind {
+                        rate += list[m].gain * self.procs[j].observers[m].error;
                     }
                 }
                 let run = &mut self.procs[k].task;

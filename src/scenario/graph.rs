@@ -86,12 +86,18 @@ pub struct Process {
     pub delay_s: f64,
     pub priority: u8,
     pub kind: Kind,
+    /// The controls it drives (for priority arbitration), computed once.
+    controls: Vec<ControlId>,
 }
 
 impl Process {
     /// The controls this process drives (for priority arbitration).
-    pub fn controls(&self) -> Vec<ControlId> {
-        match &self.kind {
+    pub fn controls(&self) -> &[ControlId] {
+        &self.controls
+    }
+
+    fn driven_controls(kind: &Kind) -> Vec<ControlId> {
+        match kind {
             Kind::Task(t) => t.controls.clone(),
             Kind::Procedure { controls, .. } => controls.clone(),
             Kind::History {
@@ -507,6 +513,7 @@ impl Scenario {
                 to,
                 delay_s: c.delay_s,
                 priority,
+                controls: Process::driven_controls(&kind),
                 kind,
             });
         }
@@ -514,7 +521,7 @@ impl Scenario {
         for (i, a) in out.processes.iter().enumerate() {
             for (j, b) in out.processes.iter().enumerate().skip(i + 1) {
                 if a.priority == b.priority {
-                    let shared = a.controls().into_iter().find(|c| b.controls().contains(c));
+                    let shared = a.controls().iter().find(|c| b.controls().contains(c));
                     if let Some(c) = shared {
                         return Err((
                             format!("processes[{j}].priority"),

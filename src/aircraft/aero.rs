@@ -110,42 +110,191 @@ pub struct AeroDef {
     pub yaw: Vec<TermDef>,
 }
 
+/// Most breakpoints a one-argument table may have to be stored inside its term.
+const INLINE_BREAKPOINTS: usize = 8;
+
+/// A one-argument table with few breakpoints, stored inline (no pointer to
+/// follow): the common case of derivative build-ups (JSBSim's CLalpha, CD0 …).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct InlineTable {
+    n: usize,
+    bps: [f64; INLINE_BREAKPOINTS],
+    values: [f64; INLINE_BREAKPOINTS],
+}
+
+impl InlineTable {
+    fn of(table: &Table) -> Option<InlineTable> {
+        let bps = table.breakpoints(0);
+        let n = bps.len();
+        if table.arity() != 1 || !(2..=INLINE_BREAKPOINTS).contains(&n) {
+            return None;
+        }
+        let mut t = InlineTable {
+            n,
+            bps: [f64::INFINITY; INLINE_BREAKPOINTS],
+            values: [0.0; INLINE_BREAKPOINTS],
+        };
+        t.bps[..n].copy_from_slice(bps);
+        t.values[..n].copy_from_slice(table.values());
+        Some(t)
+    }
+
+    /// The same interpolation as [`Table::eval_1d`] (same interval choice, same arithmetic).
+    #[inline(always)]
+    fn eval(&self, x: f64) -> f64 {
+        let n = self.n.min(INLINE_BREAKPOINTS);
+        // clamped ends: the fractions 0 and 1 of the table's lerp, kept (signed zeros)
+        if x.is_nan() || x <= self.bps[0] {
+            let (a, b) = (self.values[0], self.values[1]);
+            return a + (b - a) * 0.0;
+        }
+        if x >= self.bps[n - 1] {
+            let (a, b) = (self.values[n - 2], self.values[n - 1]);
+            return a + (b - a) * 1.0;
+        }
+        let mut i = 0;
+        while i + 2 < n && self.bps[i + 1] < x {
+            i += 1;
+        }
+        let f = (x - self.bps[i]) / (self.bps[i + 1] - self.bps[i]);
+        let (a, b) = (self.values[i], self.values[i + 1]);
+        a + (b - a) * f
+    }
+}
+
+/// How a term's table is evaluated.
+#[derive(Debug, Clone)]
+enum Lookup {
+    None,
+    /// One argument, few breakpoints, stored inline.
+    Inline {
+        arg: usize,
+        table: InlineTable,
+    },
+    /// One argument, stored in the [`Table`].
+    OneD {
+        arg: usize,
+    },
+    /// Two or three arguments.
+    General,
+}
+
+/// Most factors a term multiplies without a loop.
+const FAST_FACTORS: usize = 3;
+
 /// A validated term: `value · Π inputs[factors] · table(inputs[args])`.
 #[derive(Debug, Clone)]
 pub struct Term {
     pub name: String,
     pub source: String,
-    pub value: f64,
-    pub factors: Vec<usize>,
-    pub table: Option<(Table, [usize; 3])>,
+    value: f64,
+    factors: Vec<usize>,
+    table: Option<(Table, [usize; 3])>,
     /// For a one-argument table: its value where the argument is zero (rain, say),
     /// so that the common case costs no lookup.
     table_at_zero: f64,
+    /// The first [`FAST_FACTORS`] factors (padding unused), and their count.
+    fast_factors: [usize; FAST_FACTORS],
+    n_factors: usize,
+    lookup: Lookup,
 }
 
 impl Term {
-    #[inline]
+    fn new(
+        name: String,
+        source: String,
+        value: f64,
+        factors: Vec<usize>,
+        table: Option<(Table, [usize; 3])>,
+    ) -> Term {
+        let table_at_zero = table.as_ref().map_or(0.0, |(tb, _)| tb.eval(&[0.0; 3]));
+        let mut fast_factors = [0; FAST_FACTORS];
+        for (k, f) in factors.iter().take(FAST_FACTORS).enumerate() {
+            fast_factors[k] = (*f).min(N_AERO_INPUTS - 1);
+        }
+        let lookup = match &table {
+            None => Lookup::None,
+            Some((t, args)) if t.arity() == 1 => match InlineTable::of(t) {
+                Some(inline) => Lookup::Inline {
+                    arg: args[0].min(N_AERO_INPUTS - 1),
+                    table: inline,
+                },
+                None => Lookup::OneD {
+                    arg: args[0].min(N_AERO_INPUTS - 1),
+                },
+            },
+            Some(_) => Lookup::General,
+        };
+        Term {
+            name,
+            source,
+            value,
+            n_factors: factors.len(),
+            factors,
+            table,
+            table_at_zero,
+            fast_factors,
+            lookup,
+        }
+    }
+
+    /// The constant factor.
+    pub fn value(&self) -> f64 {
+        self.value
+    }
+
+    /// Indices (`AeroInput as usize`) of the inputs the term multiplies by.
+    pub fn factors(&self) -> &[usize] {
+        &self.factors
+    }
+
+    /// The table and the inputs of its arguments, if any.
+    pub fn table(&self) -> Option<&(Table, [usize; 3])> {
+        self.table.as_ref()
+    }
+
+    #[inline(always)]
     fn eval(&self, inputs: &[f64; N_AERO_INPUTS]) -> f64 {
-        let mut c = self.value;
-        for &f in &self.factors {
-            c *= inputs[f];
-        }
-        if c == 0.0 {
-            return 0.0;
-        }
-        match &self.table {
-            None => c,
-            Some((table, args)) if table.arity() == 1 => {
-                let x = inputs[args[0]];
+        // the same products in the same order as a loop over the factors
+        let f = &self.fast_factors;
+        let c = match self.n_factors {
+            0 => self.value,
+            1 => self.value * inputs[f[0]],
+            2 => self.value * inputs[f[0]] * inputs[f[1]],
+            3 => self.value * inputs[f[0]] * inputs[f[1]] * inputs[f[2]],
+            _ => {
+                let mut c = self.value;
+                for &k in &self.factors {
+                    c *= inputs[k];
+                }
+                c
+            }
+        };
+        match &self.lookup {
+            // `c + 0.0` is `c`, with a zero made +0 as `if c == 0.0 { 0.0 }` would
+            Lookup::None => c + 0.0,
+            _ if c == 0.0 => 0.0,
+            Lookup::Inline { arg, table } => {
+                let x = inputs[*arg];
                 c * if x == 0.0 {
                     self.table_at_zero
                 } else {
-                    table.eval_1d(x)
+                    table.eval(x)
                 }
             }
-            Some((table, args)) => {
-                c * table.eval(&[inputs[args[0]], inputs[args[1]], inputs[args[2]]])
+            Lookup::OneD { arg } => {
+                let x = inputs[*arg];
+                c * match &self.table {
+                    Some((table, _)) if x != 0.0 => table.eval_1d(x),
+                    _ => self.table_at_zero,
+                }
             }
+            Lookup::General => match &self.table {
+                Some((table, args)) => {
+                    c * table.eval(&[inputs[args[0]], inputs[args[1]], inputs[args[2]]])
+                }
+                None => c,
+            },
         }
     }
 
@@ -159,10 +308,59 @@ impl Term {
     }
 }
 
+/// The terms of one coefficient axis, with a flat form compiled from them for
+/// evaluation: the constant terms summed once, the terms that are a constant
+/// times one input (most of a derivative build-up) as (constant, input) pairs
+/// in one contiguous list, and the rest (tables, several factors) as terms.
+/// The sum is the same as the terms' sum up to the order of the additions.
+#[derive(Debug, Clone, Default)]
+pub struct AxisTerms {
+    terms: Vec<Term>,
+    constant: f64,
+    linear: Vec<(f64, usize)>,
+    general: Vec<Term>,
+}
+
+impl AxisTerms {
+    /// Builds an axis from its terms.
+    pub fn new(terms: Vec<Term>) -> AxisTerms {
+        let mut axis = AxisTerms {
+            terms,
+            ..AxisTerms::default()
+        };
+        for t in &axis.terms {
+            match (t.factors.as_slice(), &t.table) {
+                ([], None) => axis.constant += t.value,
+                ([f], None) => axis.linear.push((t.value, *f)),
+                _ => axis.general.push(t.clone()),
+            }
+        }
+        axis
+    }
+
+    /// The terms as validated.
+    pub fn terms(&self) -> &[Term] {
+        &self.terms
+    }
+
+    /// Sum of the terms.
+    #[inline]
+    pub fn eval(&self, inputs: &[f64; N_AERO_INPUTS]) -> f64 {
+        let mut c = self.constant;
+        for &(value, input) in &self.linear {
+            c += value * inputs.get(input).copied().unwrap_or(0.0);
+        }
+        for t in &self.general {
+            c += t.eval(inputs);
+        }
+        c
+    }
+}
+
 /// The aerodynamic model: terms per axis.
 #[derive(Debug, Clone)]
 pub struct AeroModel {
-    pub axes: [Vec<Term>; 6],
+    pub axes: [AxisTerms; 6],
     /// Maximum deflections used to normalise flap, spoiler and airbrake inputs, rad.
     pub flap_max_rad: f64,
     pub spoiler_max_rad: f64,
@@ -235,21 +433,20 @@ impl AeroModel {
                     // a zero term contributes nothing: validated above, not evaluated
                     continue;
                 }
-                let table_at_zero = table.as_ref().map_or(0.0, |(tb, _)| tb.eval(&[0.0; 3]));
-                axes[axis].push(Term {
-                    name: t.name.clone(),
-                    source: t.source.clone(),
-                    value: t.value,
+                axes[axis].push(Term::new(
+                    t.name.clone(),
+                    t.source.clone(),
+                    t.value,
                     factors,
                     table,
-                    table_at_zero,
-                });
+                ));
             }
         }
         let forces_use_alpha_dot = axes[..3]
             .iter()
             .flatten()
             .any(|t| t.uses(AeroInput::AlphaDotHat));
+        let axes = axes.map(AxisTerms::new);
         Ok(AeroModel {
             axes,
             flap_max_rad: controls.flap.max.max(f64::EPSILON),
@@ -262,10 +459,7 @@ impl AeroModel {
     /// Sum of one axis's terms.
     #[inline]
     pub fn axis(&self, axis: Axis, inputs: &[f64; N_AERO_INPUTS]) -> f64 {
-        self.axes[axis as usize]
-            .iter()
-            .map(|t| t.eval(inputs))
-            .sum()
+        self.axes[axis as usize].eval(inputs)
     }
 
     /// CL, CD, CY; sets `cl` and `cl_squared` in `inputs` after the lift terms.

@@ -46,12 +46,31 @@ pub enum TableError {
 }
 
 /// A validated table with breakpoints in SI.
+///
+/// Storage is flat (all breakpoints in one vector, values in another) so that a
+/// lookup follows at most two pointers; each axis also keeps the inverse of its
+/// mean breakpoint spacing, from which [`Table::locate`] guesses the interval
+/// before a short exact correction (one or two compares on evenly spaced axes,
+/// whatever the table size).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
-    breakpoints: Vec<Vec<f64>>,
+    /// Breakpoints of all arguments, concatenated.
+    bps: Vec<f64>,
     values: Vec<f64>,
     /// Breakpoint counts per argument (0 for unused arguments).
     dims: [usize; 3],
+    /// Index of each argument's first breakpoint in `bps`.
+    start: [usize; 3],
+    /// (n − 1) / (last − first) per argument: intervals per unit of the argument.
+    inv_span: [f64; 3],
+    arity: usize,
+}
+
+/// Where an argument falls in one axis of a table: lower breakpoint index and fraction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Located {
+    pub index: usize,
+    pub fraction: f64,
 }
 
 impl Table {
@@ -88,13 +107,27 @@ impl Table {
             return Err(TableError::NotFinite { index });
         }
         let mut dims = [0; 3];
+        let mut start = [0; 3];
+        let mut inv_span = [0.0; 3];
+        let mut bps = Vec::with_capacity(breakpoints.iter().map(Vec::len).sum());
         for (k, b) in breakpoints.iter().enumerate() {
             dims[k] = b.len();
+            start[k] = bps.len();
+            if b.len() > 1 {
+                inv_span[k] = (b.len() - 1) as f64 / (b[b.len() - 1] - b[0]);
+                if !inv_span[k].is_finite() {
+                    inv_span[k] = 0.0;
+                }
+            }
+            bps.extend_from_slice(b);
         }
         Ok(Table {
-            breakpoints,
+            bps,
             values,
             dims,
+            start,
+            inv_span,
+            arity: n,
         })
     }
 
@@ -104,62 +137,96 @@ impl Table {
     }
 
     /// Number of arguments.
+    #[inline]
     pub fn arity(&self) -> usize {
-        self.breakpoints.len()
+        self.arity
     }
 
     /// Breakpoints of argument `i`.
+    #[inline]
     pub fn breakpoints(&self, i: usize) -> &[f64] {
-        &self.breakpoints[i]
+        &self.bps[self.start[i]..self.start[i] + self.dims[i]]
+    }
+
+    /// Values, row-major (the last argument varies fastest).
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// Whether argument `i` of `self` and argument `j` of `other` have the same
+    /// breakpoints (then one [`Table::locate`] serves both).
+    pub fn same_axis(&self, i: usize, other: &Table, j: usize) -> bool {
+        i < self.arity && j < other.arity && self.breakpoints(i) == other.breakpoints(j)
+    }
+
+    /// Where `x` falls along argument `axis` (clamped: fraction 0 below, 1 above the breakpoints).
+    #[inline]
+    pub fn locate(&self, axis: usize, x: f64) -> Located {
+        let (index, fraction) = locate(self.breakpoints(axis), self.inv_span[axis], x);
+        Located { index, fraction }
     }
 
     /// Interpolated value at `x` (only the first `arity()` entries are read).
     #[inline]
     pub fn eval(&self, x: &[f64; 3]) -> f64 {
-        match self.breakpoints.len() {
+        match self.arity {
             1 => self.eval_1d(x[0]),
-            2 => {
-                let n1 = self.breakpoints[1].len();
-                let (i, fi) = locate(&self.breakpoints[0], x[0]);
-                let (j, fj) = locate(&self.breakpoints[1], x[1]);
-                let i1 = (i + 1).min(self.breakpoints[0].len() - 1);
-                let j1 = (j + 1).min(n1 - 1);
-                let v = |a: usize, b: usize| self.values[a * n1 + b];
-                lerp(
-                    lerp(v(i, j), v(i, j1), fj),
-                    lerp(v(i1, j), v(i1, j1), fj),
-                    fi,
-                )
-            }
-            _ => {
-                let n1 = self.breakpoints[1].len();
-                let n2 = self.breakpoints[2].len();
-                let (i, fi) = locate(&self.breakpoints[0], x[0]);
-                let (j, fj) = locate(&self.breakpoints[1], x[1]);
-                let (k, fk) = locate(&self.breakpoints[2], x[2]);
-                let i1 = (i + 1).min(self.breakpoints[0].len() - 1);
-                let j1 = (j + 1).min(n1 - 1);
-                let k1 = (k + 1).min(n2 - 1);
-                let v = |a: usize, b: usize, c: usize| self.values[(a * n1 + b) * n2 + c];
-                let plane = |a: usize| {
-                    lerp(
-                        lerp(v(a, j, k), v(a, j, k1), fk),
-                        lerp(v(a, j1, k), v(a, j1, k1), fk),
-                        fj,
-                    )
-                };
-                lerp(plane(i), plane(i1), fi)
-            }
+            2 => self.eval_located_2d(self.locate(0, x[0]), self.locate(1, x[1])),
+            _ => self.eval_located_3d(
+                self.locate(0, x[0]),
+                self.locate(1, x[1]),
+                self.locate(2, x[2]),
+            ),
         }
+    }
+
+    /// Value of a two-argument table from located arguments.
+    #[inline]
+    pub fn eval_located_2d(&self, a: Located, b: Located) -> f64 {
+        let n1 = self.dims[1];
+        let (i, fi) = (a.index, a.fraction);
+        let (j, fj) = (b.index, b.fraction);
+        let i1 = (i + 1).min(self.dims[0] - 1);
+        let j1 = (j + 1).min(n1 - 1);
+        let v = |a: usize, b: usize| self.values.get(a * n1 + b).copied().unwrap_or(0.0);
+        lerp(
+            lerp(v(i, j), v(i, j1), fj),
+            lerp(v(i1, j), v(i1, j1), fj),
+            fi,
+        )
+    }
+
+    /// Value of a three-argument table from located arguments.
+    #[inline]
+    pub fn eval_located_3d(&self, a: Located, b: Located, c: Located) -> f64 {
+        let n1 = self.dims[1];
+        let n2 = self.dims[2];
+        let (i, fi) = (a.index, a.fraction);
+        let (j, fj) = (b.index, b.fraction);
+        let (k, fk) = (c.index, c.fraction);
+        let i1 = (i + 1).min(self.dims[0] - 1);
+        let j1 = (j + 1).min(n1 - 1);
+        let k1 = (k + 1).min(n2 - 1);
+        // the four (j, k) corners of a plane are at base + {0, dk, dj, dj + dk}
+        let dk = k1 - k;
+        let dj = (j1 - j) * n2;
+        let plane = |a: usize| {
+            let base = (a * n1 + j) * n2 + k;
+            match self.values.get(base..=base + dj + dk) {
+                Some(v) => lerp(lerp(v[0], v[dk], fk), lerp(v[dj], v[dj + dk], fk), fj),
+                None => 0.0,
+            }
+        };
+        lerp(plane(i), plane(i1), fi)
     }
 
     /// Value and slope d(value)/dx of a one-argument table at `x` (slope 0 outside the breakpoints).
     pub fn eval_with_slope_1d(&self, x: f64) -> (f64, f64) {
-        let bps = &self.breakpoints[0];
+        let bps = self.breakpoints(0);
         if bps.len() == 1 {
             return (self.values[0], 0.0);
         }
-        let (i, f) = locate(bps, x);
+        let (i, f) = locate(bps, self.inv_span[0], x);
         let (a, b) = (self.values[i], self.values[i + 1]);
         let inside = x > bps[0] && x < bps[bps.len() - 1];
         let slope = if inside {
@@ -173,39 +240,46 @@ impl Table {
     /// Value of a one-argument table (the common case: a fast path).
     #[inline]
     pub fn eval_1d(&self, x: f64) -> f64 {
-        let bps = &self.breakpoints[0];
         if self.dims[0] == 1 {
             return self.values[0];
         }
-        let (i, f) = locate(bps, x);
+        let (i, f) = locate(self.breakpoints(0), self.inv_span[0], x);
         lerp(self.values[i], self.values[i + 1], f)
     }
 }
 
+#[inline(always)]
 fn lerp(a: f64, b: f64, f: f64) -> f64 {
     a + (b - a) * f
 }
 
 /// Lower index and fraction for `x` in increasing `bps`, clamped to [0, 1].
+///
+/// The index is the last `i` with `bps[i] < x` (so a breakpoint itself is
+/// reached from below, fraction 1). It is guessed from the mean spacing
+/// (`inv_span` = intervals per unit) and then corrected exactly, so the result
+/// does not depend on the guess.
 #[inline(always)]
-fn locate(bps: &[f64], x: f64) -> (usize, f64) {
+fn locate(bps: &[f64], inv_span: f64, x: f64) -> (usize, f64) {
     let n = bps.len();
-    if n == 1 || x.is_nan() || x <= bps[0] {
+    if n < 2 || x.is_nan() || x <= bps[0] {
         return (0, 0.0);
     }
     if x >= bps[n - 1] {
         return (n - 2, 1.0);
     }
-    // small tables: a linear scan beats a binary search
-    let i = if n <= 8 {
-        let mut i = 0;
-        while bps[i + 1] < x {
-            i += 1;
-        }
-        i
+    // here bps[0] < x < bps[n - 1]; the guess is in [0, n - 2]
+    let mut i = if n == 2 {
+        0
     } else {
-        bps.partition_point(|b| *b < x) - 1
+        (((x - bps[0]) * inv_span) as usize).min(n - 2)
     };
+    while i > 0 && bps[i] >= x {
+        i -= 1;
+    }
+    while i + 2 < n && bps[i + 1] < x {
+        i += 1;
+    }
     (i, (x - bps[i]) / (bps[i + 1] - bps[i]))
 }
 

@@ -15,7 +15,7 @@
 use super::atmosphere::{self, Atmosphere};
 use super::earth::TangentPlane;
 use super::ground::{self, GearInputs, Ground, Runway};
-use super::propulsion;
+use super::propulsion::{self, SharedThrustArgs};
 use super::wind::WindField;
 use crate::aircraft::aero::N_AERO_INPUTS;
 use crate::aircraft::{AeroInput, Aircraft, MAX_ENGINES, MassProperties};
@@ -117,6 +117,12 @@ pub struct Model {
     engine_pos_body: [Vector3<f64>; MAX_ENGINES],
     n_engines: usize,
     gear_body: Vec<Vector3<f64>>,
+    /// Whether the engines' thrust tables share their airspeed and altitude
+    /// breakpoints (then those are located once per evaluation).
+    thrust_args_shared: bool,
+    /// Whether engine k has the same thrust tables as engine k − 1 (then equal
+    /// power, lever and running state give equal thrust, computed once).
+    same_tables_as_previous: [bool; MAX_ENGINES],
 }
 
 /// Force and moment contributions of one evaluation (for tests and reports).
@@ -187,8 +193,18 @@ impl Model {
             .iter()
             .map(|s| aircraft.body_from_structural(&s.position_m, &mass))
             .collect();
+        let n_engines = aircraft.engines.len().min(MAX_ENGINES);
+        let mut same_tables_as_previous = [false; MAX_ENGINES];
+        for k in 1..n_engines {
+            let (a, b) = (&aircraft.engines[k - 1], &aircraft.engines[k]);
+            same_tables_as_previous[k] = a.thrust_n == b.thrust_n
+                && a.reverse_thrust_n == b.reverse_thrust_n
+                && a.windmill_thrust_n == b.windmill_thrust_n;
+        }
         Model {
-            n_engines: aircraft.engines.len().min(MAX_ENGINES),
+            same_tables_as_previous,
+            thrust_args_shared: SharedThrustArgs::applies(&aircraft.engines[..n_engines]),
+            n_engines,
             aircraft,
             mass,
             env,
@@ -250,7 +266,8 @@ impl Model {
             .atmosphere
             .pressure_altitude_at(h_msl, air.pressure_pa);
         // wind-induced rotation of the air mass, body axes (Etkin §13)
-        let omega_wind = if self.env.wind.has_spatial_gradient() {
+        let spatial_gradient = self.env.wind.has_spatial_gradient();
+        let omega_wind = if spatial_gradient {
             let grad_b = r_bn * wind.gradient_ned * r_nb;
             Vector3::new(grad_b[(2, 1)], -grad_b[(2, 0)], grad_b[(1, 0)])
         } else {
@@ -312,11 +329,25 @@ impl Model {
         let mut m_thrust = Vector3::zeros();
         let mut thrusts = [0.0; MAX_ENGINES];
         let mut dx = StateVec::zeros();
+        let shared = match ac.engines.first() {
+            Some(e) if self.thrust_args_shared => Some(SharedThrustArgs::locate(e, tas, hp)),
+            _ => None,
+        };
         for k in 0..self.n_engines {
             let e = &ac.engines[k];
             let power = x[ix::SPOOL + k];
             let running = u.engine_running[k];
-            let thrust = propulsion::thrust_n(e, power, u.throttle[k], running, tas, hp);
+            let lever = u.throttle[k];
+            let same_as_previous = k > 0
+                && self.same_tables_as_previous[k]
+                && power == x[ix::SPOOL + k - 1]
+                && lever == u.throttle[k - 1]
+                && running == u.engine_running[k - 1];
+            let thrust = match &shared {
+                _ if same_as_previous => thrusts[k - 1],
+                Some(sh) => propulsion::thrust_n_shared(e, power, lever, running, tas, hp, sh),
+                None => propulsion::thrust_n(e, power, lever, running, tas, hp),
+            };
             thrusts[k] = thrust;
             let f = e.thrust_dir_body * thrust;
             f_thrust += f;
@@ -367,7 +398,8 @@ impl Model {
 
         // translational dynamics
         let g = self.env.plane.gravity_m_s2(h_msl);
-        let gravity_b = r_bn * Vector3::new(0.0, 0.0, g);
+        // R_bn · (0, 0, g) without the products by zero: g times the third column of R_bn
+        let gravity_b = Vector3::new(r_nb[(2, 0)] * g, r_nb[(2, 1)] * g, r_nb[(2, 2)] * g);
         let mass = self.mass.mass_kg;
         let vel_dot_of = |f_aero: &Vector3<f64>| {
             (f_aero + f_thrust + f_gear) / mass + gravity_b - omega.cross(&vel_b)
@@ -377,7 +409,12 @@ impl Model {
         // dα/dt from the rate of change of the air-relative velocity:
         // d(v_air)/dt = v̇ + ω × W_b − R_bn (∂W/∂t + ∇W · v_ned)
         let vel_ned = r_nb * vel_b;
-        let wind_dot_ned = wind.time_rate_ned + wind.gradient_ned * vel_ned;
+        // (the gradient is exactly zero for a field with no spatial variation)
+        let wind_dot_ned = if spatial_gradient {
+            wind.time_rate_ned + wind.gradient_ned * vel_ned
+        } else {
+            wind.time_rate_ned
+        };
         let alpha_dot_of = |vd: &Vector3<f64>| {
             let va_dot = vd + omega.cross(&wind_b) - r_bn * wind_dot_ned;
             let den = (vel_air_b.x * vel_air_b.x + vel_air_b.z * vel_air_b.z).max(1.0);

@@ -8,6 +8,7 @@
 //! reverse −60, the failure goal −5); here the lever is the fraction −1 … 1.
 
 use crate::aircraft::Engine;
+use crate::aircraft::table::Located;
 
 /// The power state the spool moves toward for a lever position.
 #[inline]
@@ -51,5 +52,57 @@ pub fn thrust_n(
         engine.reverse_thrust_n.eval(&[power, tas_m_s, 0.0])
     } else {
         engine.thrust_n.eval(&[power, tas_m_s, pressure_alt_m])
+    }
+}
+
+/// The true airspeed and pressure altitude located once in the thrust tables
+/// of engines that share those breakpoints (a twin's two engines, say).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SharedThrustArgs {
+    pub tas: Located,
+    pub pressure_alt: Located,
+}
+
+impl SharedThrustArgs {
+    /// Locates the arguments in `engine`'s forward-thrust table (which must have three arguments).
+    #[inline]
+    pub fn locate(engine: &Engine, tas_m_s: f64, pressure_alt_m: f64) -> SharedThrustArgs {
+        SharedThrustArgs {
+            tas: engine.thrust_n.locate(1, tas_m_s),
+            pressure_alt: engine.thrust_n.locate(2, pressure_alt_m),
+        }
+    }
+
+    /// Whether the forward-thrust tables of all `engines` have three arguments and
+    /// the same true-airspeed and pressure-altitude breakpoints.
+    pub fn applies(engines: &[Engine]) -> bool {
+        let Some(first) = engines.first() else {
+            return false;
+        };
+        engines.iter().all(|e| {
+            e.thrust_n.arity() == 3
+                && e.thrust_n.same_axis(1, &first.thrust_n, 1)
+                && e.thrust_n.same_axis(2, &first.thrust_n, 2)
+        })
+    }
+}
+
+/// [`thrust_n`] with the airspeed and altitude already located (see
+/// [`SharedThrustArgs::applies`]); the same value.
+#[inline]
+pub fn thrust_n_shared(
+    engine: &Engine,
+    power: f64,
+    lever: f64,
+    running: bool,
+    tas_m_s: f64,
+    pressure_alt_m: f64,
+    shared: &SharedThrustArgs,
+) -> f64 {
+    if running && lever >= 0.0 {
+        let t = &engine.thrust_n;
+        t.eval_located_3d(t.locate(0, power), shared.tas, shared.pressure_alt)
+    } else {
+        thrust_n(engine, power, lever, running, tas_m_s, pressure_alt_m)
     }
 }

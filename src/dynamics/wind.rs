@@ -29,6 +29,9 @@ pub enum ProfileArgument {
 }
 
 /// One component of the field.
+// A field holds a few components, built once and read at every evaluation:
+// keeping the tables inline (not boxed) saves an indirection on the hot path.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
 pub enum WindComponent {
     /// Steady, uniform wind, NED m/s.

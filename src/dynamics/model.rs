@@ -195,9 +195,12 @@ impl Model {
             .collect();
         let n_engines = aircraft.engines.len().min(MAX_ENGINES);
         let mut same_tables_as_previous = [false; MAX_ENGINES];
-        for k in 1..n_engines {
-            let (a, b) = (&aircraft.engines[k - 1], &aircraft.engines[k]);
-            same_tables_as_previous[k] = a.thrust_n == b.thrust_n
+        for (same, pair) in same_tables_as_previous[1..]
+            .iter_mut()
+            .zip(aircraft.engines[..n_engines].windows(2))
+        {
+            let (a, b) = (&pair[0], &pair[1]);
+            *same = a.thrust_n == b.thrust_n
                 && a.reverse_thrust_n == b.reverse_thrust_n
                 && a.windmill_thrust_n == b.windmill_thrust_n;
         }

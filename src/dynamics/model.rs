@@ -115,6 +115,8 @@ impl Environment {
 /// An aircraft with one loading in one environment: what the integrator evaluates.
 #[derive(Debug, Clone)]
 pub struct Model {
+    /// Corrections identified by `recon fit` (zero/one by default).
+    pub tuning: Tuning,
     pub aircraft: Aircraft,
     pub mass: MassProperties,
     pub env: Environment,
@@ -129,6 +131,22 @@ pub struct Model {
     /// Whether engine k has the same thrust tables as engine k − 1 (then equal
     /// power, lever and running state give equal thrust, computed once).
     same_tables_as_previous: [bool; MAX_ENGINES],
+}
+
+/// Model corrections a reconstruction identifies (seed 001 step 6, "tuning"):
+/// coefficient increments and a thrust factor per engine.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Tuning {
+    pub delta_cl: f64,
+    pub delta_cd: f64,
+    pub delta_cm: f64,
+    pub thrust_factor: [f64; MAX_ENGINES],
+}
+
+impl Default for Tuning {
+    fn default() -> Self {
+        Tuning { delta_cl: 0.0, delta_cd: 0.0, delta_cm: 0.0, thrust_factor: [1.0; MAX_ENGINES] }
+    }
 }
 
 /// Force and moment contributions of one evaluation (for tests and reports).
@@ -211,6 +229,7 @@ impl Model {
                 && a.windmill_thrust_n == b.windmill_thrust_n;
         }
         Model {
+            tuning: Tuning::default(),
             same_tables_as_previous,
             thrust_args_shared: SharedThrustArgs::applies(&aircraft.engines[..n_engines]),
             n_engines,
@@ -327,8 +346,10 @@ impl Model {
             -sa * sb,
             ca,
         );
+        let tune = &self.tuning;
         let aero_force = |inp: &mut [f64; N_AERO_INPUTS]| {
             let [cl, cd, cy] = aero.forces(inp);
+            let (cl, cd) = (cl + tune.delta_cl, cd + tune.delta_cd);
             (body_from_wind * Vector3::new(-cd, cy, -cl)) * (qbar * s)
         };
         let mut f_aero = aero_force(&mut inp);
@@ -358,7 +379,7 @@ impl Model {
                 None => propulsion::thrust_n(e, power, lever, running, tas, hp),
             };
             thrusts[k] = thrust;
-            let f = e.thrust_dir_body * thrust;
+            let f = e.thrust_dir_body * (thrust * tune.thrust_factor[k]);
             f_thrust += f;
             m_thrust += self.engine_pos_body[k].cross(&f);
             let target = propulsion::spool_target(u.throttle[k], running);
@@ -441,6 +462,7 @@ impl Model {
 
         // rotational dynamics
         let [cr, cm, cn] = aero.moments(&inp);
+        let cm = cm + tune.delta_cm;
         let m_aero_arp = Vector3::new(cr * b, cm * c, cn * b) * (qbar * s);
         let m_aero = m_aero_arp + self.arp_body.cross(&f_aero);
         let moment = m_aero + m_thrust + m_gear;
@@ -558,12 +580,9 @@ impl Model {
             set(o, Var::Nx, specific_force.x);
             set(o, Var::Ny, specific_force.y);
             set(o, Var::Nz, -specific_force.z);
-            let cl = inp[AeroInput::Cl as usize];
-            let [_, cd, cy] = [
-                cl,
-                aero.axis(crate::aircraft::Axis::Drag, &inp),
-                aero.axis(crate::aircraft::Axis::Side, &inp),
-            ];
+            // coefficients back from the force (includes the tuning increments)
+            let f_wind = body_from_wind.transpose() * f_aero / (qbar * s).max(f64::MIN_POSITIVE);
+            let (cl, cd, cy) = (-f_wind.z, -f_wind.x, f_wind.y);
             set(o, Var::Cl, cl);
             set(o, Var::Cd, cd);
             set(o, Var::Cy, cy);

@@ -7,5 +7,6 @@
 //! safety spectra, categories and windows. Each module implements one concept
 //! and says which seed section it follows.
 
+pub mod recording;
 pub mod units;
 pub mod vars;

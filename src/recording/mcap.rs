@@ -1,0 +1,656 @@
+//! MCAP logs (drones, robotic aircraft, ROS 2 bags) with the `mcap` crate.
+//!
+//! Reading is indexed when the file has a summary: only the chunks that hold
+//! a mapped channel are decompressed (zstd, lz4 or none). A file without a
+//! summary — e.g. cut short by a crash or a full disk — is walked record by
+//! record from the start instead, recovering every message up to the damage;
+//! a damaged record or chunk is reported with its byte offset and skipped
+//! when its length field still lets the walk go on.
+//!
+//! Message encodings: `json` (with a `jsonschema` schema: mapped fields are
+//! checked against its `properties`) and `cdr` with a `ros2msg` schema, decoded
+//! from the schema text in the file ([`super::ros2msg`], [`super::cdr`]).
+//! A sample's time is the log time, the publish time or the message's own
+//! stamp (`[mcap] time`), in seconds minus `time_offset_s`. Missing values
+//! (`null` in JSON, NaN in CDR) become "no computed data" samples.
+//!
+//! The file is read into memory whole (memory is the file size, not the
+//! decoded data: samples keep only the mapped channels).
+
+use super::cdr::{self, Value};
+use super::channel_map::{McapOptions, McapTime, ResolvedChannel};
+use super::ros2msg::{MsgSchema, Step};
+use super::{Channel, Format, ImportError, Importer, Position, RecorderMap, Recording, Warnings};
+use ::mcap::records::Record;
+use std::collections::HashMap;
+use std::path::Path;
+
+/// The MCAP magic bytes that open (and close) every file.
+pub const MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
+/// The MCAP importer.
+pub struct McapImporter;
+
+impl Importer for McapImporter {
+    fn format(&self) -> Format {
+        Format::Mcap
+    }
+    fn probe(&self, head: &[u8]) -> bool {
+        head.starts_with(MAGIC)
+    }
+    fn import(&self, path: &Path, map: &RecorderMap) -> Result<Recording, ImportError> {
+        let buf = std::fs::read(path).map_err(|e| ImportError::io(path, e))?;
+        import_bytes(&buf, path, map)
+    }
+}
+
+struct SchemaRec {
+    name: String,
+    encoding: String,
+    data: Vec<u8>,
+}
+
+enum Decoder {
+    Json {
+        paths: Vec<(usize, Vec<String>)>,
+        stamp: Option<Vec<String>>,
+    },
+    Cdr {
+        schema: Box<MsgSchema>,
+        paths: Vec<(usize, Vec<Step>)>,
+        stamp: Option<Vec<Step>>,
+    },
+    /// Mapped topic whose messages cannot be decoded (already warned).
+    Failed,
+}
+
+struct ChanRec {
+    topic: String,
+    schema_id: u16,
+    encoding: String,
+    decoder: Option<Decoder>,
+}
+
+struct State {
+    opts: McapOptions,
+    resolved: Vec<ResolvedChannel>,
+    by_topic: HashMap<String, Vec<usize>>,
+    channels: Vec<Channel>,
+    schemas: HashMap<u16, SchemaRec>,
+    chans: HashMap<u16, ChanRec>,
+    warnings: Warnings,
+    messages: u64,
+}
+
+fn json_path(field: &str) -> Vec<String> {
+    field.split('.').map(str::to_string).collect()
+}
+
+fn json_get<'v>(v: &'v serde_json::Value, path: &[String]) -> Option<&'v serde_json::Value> {
+    let mut cur = v;
+    for seg in path {
+        // "name[2][0]"
+        let (name, rest) = match seg.find('[') {
+            Some(i) => (&seg[..i], &seg[i..]),
+            None => (seg.as_str(), ""),
+        };
+        cur = cur.get(name)?;
+        let mut rest = rest;
+        while let Some(close) = rest.find(']') {
+            let idx: usize = rest.get(1..close)?.parse().ok()?;
+            cur = cur.get(idx)?;
+            rest = &rest[close + 1..];
+        }
+    }
+    Some(cur)
+}
+
+/// Whether a jsonschema describes `path` (through `properties` and `items`).
+fn jsonschema_has(schema: &serde_json::Value, path: &[String]) -> bool {
+    let mut cur = schema;
+    for seg in path {
+        let name = seg.split('[').next().unwrap_or(seg);
+        match cur.get("properties").and_then(|p| p.get(name)) {
+            Some(s) => cur = s,
+            None => return false,
+        }
+        for _ in 0..seg.matches('[').count() {
+            match cur.get("items") {
+                Some(s) => cur = s,
+                None => return false,
+            }
+        }
+    }
+    true
+}
+
+impl State {
+    fn build_decoder(&mut self, chan_id: u16, offset: u64) -> Decoder {
+        let Some(ch) = self.chans.get(&chan_id) else {
+            return Decoder::Failed;
+        };
+        let topic = ch.topic.clone();
+        let idx = self.by_topic.get(&topic).cloned().unwrap_or_default();
+        let at = Position::Record {
+            topic: Some(topic.clone()),
+            offset,
+            log_time_ns: None,
+        };
+        let stamp_field = self
+            .opts
+            .stamp_field
+            .clone()
+            .unwrap_or("header.stamp".into());
+        let want_stamp = self.opts.time == McapTime::HeaderStamp;
+        let schema = self.schemas.get(&ch.schema_id);
+        match ch.encoding.as_str() {
+            "json" => {
+                let parsed: Option<serde_json::Value> = schema
+                    .filter(|s| s.encoding == "jsonschema")
+                    .and_then(|s| serde_json::from_slice(&s.data).ok());
+                let mut paths = Vec::new();
+                for k in idx {
+                    let Some(field) = self.resolved[k].spec.field.clone() else {
+                        continue;
+                    };
+                    let p = json_path(&field);
+                    if let Some(js) = &parsed
+                        && !jsonschema_has(js, &p)
+                    {
+                        self.warnings.push(
+                            at.clone(),
+                            format!(
+                                "field '{field}' is not in the jsonschema of '{}'; read anyway",
+                                schema.map(|s| s.name.as_str()).unwrap_or("?")
+                            ),
+                        );
+                    }
+                    paths.push((k, p));
+                }
+                Decoder::Json {
+                    paths,
+                    stamp: want_stamp.then(|| json_path(&stamp_field)),
+                }
+            }
+            "cdr" => {
+                let Some(s) = schema.filter(|s| s.encoding == "ros2msg") else {
+                    self.warnings.push(
+                        at,
+                        "cdr messages need a ros2msg schema (found none or another encoding); topic skipped",
+                    );
+                    return Decoder::Failed;
+                };
+                let text = String::from_utf8_lossy(&s.data);
+                let parsed = match MsgSchema::parse(&s.name, &text) {
+                    Ok(p) => p,
+                    Err(e) => {
+                        self.warnings
+                            .push(at, format!("schema '{}': {e}; topic skipped", s.name));
+                        return Decoder::Failed;
+                    }
+                };
+                let mut paths = Vec::new();
+                for k in idx {
+                    let Some(field) = self.resolved[k].spec.field.clone() else {
+                        continue;
+                    };
+                    match parsed.compile_path(&field) {
+                        Ok(steps) => paths.push((k, steps)),
+                        Err(e) => self.warnings.push(
+                            at.clone(),
+                            format!("{e}; channel '{}' stays empty", self.resolved[k].name),
+                        ),
+                    }
+                }
+                let stamp = if want_stamp {
+                    match parsed.compile_path(&stamp_field) {
+                        Ok(s) => Some(s),
+                        Err(e) => {
+                            self.warnings
+                                .push(at, format!("stamp field: {e}; topic skipped"));
+                            return Decoder::Failed;
+                        }
+                    }
+                } else {
+                    None
+                };
+                Decoder::Cdr {
+                    schema: Box::new(parsed),
+                    paths,
+                    stamp,
+                }
+            }
+            other => {
+                self.warnings.push(
+                    at,
+                    format!("message encoding '{other}' is not supported (expected json or cdr); topic skipped"),
+                );
+                Decoder::Failed
+            }
+        }
+    }
+
+    fn value_si(rc: &ResolvedChannel, v: Option<f64>, s: Option<&str>) -> Option<f64> {
+        match (v, s) {
+            (Some(x), _) if x.is_nan() => Some(f64::NAN),
+            (Some(x), _) => Some(rc.to_si(x)),
+            (None, Some(text)) => rc
+                .state_si(text)
+                .or_else(|| text.parse::<f64>().ok().map(|x| rc.to_si(x))),
+            (None, None) => None,
+        }
+    }
+
+    fn message(
+        &mut self,
+        chan_id: u16,
+        log_time: u64,
+        publish_time: u64,
+        data: &[u8],
+        offset: u64,
+    ) {
+        let Some(ch) = self.chans.get(&chan_id) else {
+            self.warnings.push(
+                Position::Record {
+                    topic: None,
+                    offset,
+                    log_time_ns: Some(log_time),
+                },
+                format!(
+                    "message on channel id {chan_id}, which no channel record defined; skipped"
+                ),
+            );
+            return;
+        };
+        if !self.by_topic.contains_key(&ch.topic) {
+            return;
+        }
+        self.messages += 1;
+        if ch.decoder.is_none() {
+            let d = self.build_decoder(chan_id, offset);
+            if let Some(c) = self.chans.get_mut(&chan_id) {
+                c.decoder = Some(d);
+            }
+        }
+        let Some(ch) = self.chans.get(&chan_id) else {
+            return;
+        };
+        let at = || Position::Record {
+            topic: Some(ch.topic.clone()),
+            offset,
+            log_time_ns: Some(log_time),
+        };
+        let base_time = match self.opts.time {
+            McapTime::PublishTime => publish_time as f64 / 1e9,
+            _ => log_time as f64 / 1e9,
+        };
+        let mut samples: Vec<(usize, f64)> = Vec::new();
+        let mut time = base_time;
+        let mut problems: Vec<String> = Vec::new();
+        match &ch.decoder {
+            Some(Decoder::Json { paths, stamp }) => {
+                let v: serde_json::Value = match serde_json::from_slice(data) {
+                    Ok(v) => v,
+                    Err(e) => {
+                        let p = at();
+                        self.warnings
+                            .push(p, format!("expected a JSON message: {e}; skipped"));
+                        return;
+                    }
+                };
+                if let Some(sp) = stamp {
+                    match json_get(&v, sp).and_then(json_stamp) {
+                        Some(t) => time = t,
+                        None => problems
+                            .push("no stamp {sec, nanosec} in the message; log time used".into()),
+                    }
+                }
+                for (k, p) in paths {
+                    let rc = &self.resolved[*k];
+                    match json_get(&v, p) {
+                        Some(serde_json::Value::Null) => samples.push((*k, f64::NAN)),
+                        Some(x) => match Self::value_si(rc, x.as_f64(), x.as_str()) {
+                            Some(si) => samples.push((*k, si)),
+                            None => problems.push(format!(
+                                "field '{}' holds {x}, expected a number{}",
+                                p.join("."),
+                                if rc.is_discrete() {
+                                    " or a state label"
+                                } else {
+                                    ""
+                                }
+                            )),
+                        },
+                        None => problems.push(format!("field '{}' missing", p.join("."))),
+                    }
+                }
+            }
+            Some(Decoder::Cdr {
+                schema,
+                paths,
+                stamp,
+            }) => {
+                let v = match cdr::decode(schema, data) {
+                    Ok(v) => v,
+                    Err(e) => {
+                        let p = at();
+                        self.warnings.push(p, format!("{e}; message skipped"));
+                        return;
+                    }
+                };
+                if let Some(sp) = stamp {
+                    match v.get(sp).and_then(cdr_stamp) {
+                        Some(t) => time = t,
+                        None => problems
+                            .push("stamp is not a builtin_interfaces/Time; log time used".into()),
+                    }
+                }
+                for (k, p) in paths {
+                    let rc = &self.resolved[*k];
+                    let x = v.get(p);
+                    let s = match x {
+                        Some(Value::Str(s)) => Some(s.as_str()),
+                        _ => None,
+                    };
+                    match Self::value_si(rc, x.and_then(Value::as_f64), s) {
+                        Some(si) => samples.push((*k, si)),
+                        None => problems.push(format!(
+                            "field '{}' of channel '{}' is {:?}, expected a number{}",
+                            rc.spec.field.as_deref().unwrap_or(""),
+                            rc.name,
+                            x,
+                            if rc.is_discrete() {
+                                " or a state label"
+                            } else {
+                                ""
+                            }
+                        )),
+                    }
+                }
+            }
+            _ => return,
+        }
+        let t = time - self.opts.time_offset_s;
+        for (k, si) in samples {
+            let c = &mut self.channels[k];
+            c.times.push(t);
+            c.values.push(si);
+        }
+        if !problems.is_empty() {
+            let p = at();
+            self.warnings.push(p, problems.join("; "));
+        }
+    }
+
+    fn record(&mut self, rec: Record<'_>, offset: u64, in_chunk: bool) -> bool {
+        match rec {
+            Record::Schema { header, data } => {
+                self.schemas.insert(
+                    header.id,
+                    SchemaRec {
+                        name: header.name,
+                        encoding: header.encoding,
+                        data: data.into_owned(),
+                    },
+                );
+            }
+            Record::Channel(c) => {
+                self.chans.entry(c.id).or_insert(ChanRec {
+                    topic: c.topic,
+                    schema_id: c.schema_id,
+                    encoding: c.message_encoding,
+                    decoder: None,
+                });
+            }
+            Record::Message { header, data } => {
+                self.message(
+                    header.channel_id,
+                    header.log_time,
+                    header.publish_time,
+                    &data,
+                    offset,
+                );
+            }
+            Record::Chunk { header, data } if !in_chunk => {
+                self.chunk(header, &data, offset);
+            }
+            Record::DataEnd(_) | Record::Footer(_) if !in_chunk => return false,
+            _ => {}
+        }
+        true
+    }
+
+    fn chunk(&mut self, header: ::mcap::records::ChunkHeader, data: &[u8], offset: u64) {
+        let reader = match ::mcap::read::ChunkReader::new(header, data) {
+            Ok(r) => r,
+            Err(e) => {
+                self.warnings.push(
+                    Position::Byte { offset },
+                    format!("chunk cannot be read: {e}; skipped"),
+                );
+                return;
+            }
+        };
+        for rec in reader {
+            match rec {
+                Ok(r) => {
+                    self.record(r, offset, true);
+                }
+                Err(e) => {
+                    self.warnings.push(
+                        Position::Byte { offset },
+                        format!("chunk damaged: {e}; the rest of this chunk is skipped"),
+                    );
+                    break;
+                }
+            }
+        }
+    }
+}
+
+fn json_stamp(v: &serde_json::Value) -> Option<f64> {
+    if let Some(x) = v.as_f64() {
+        return Some(x);
+    }
+    let sec = v.get("sec").or_else(|| v.get("secs"))?.as_f64()?;
+    let ns = v
+        .get("nanosec")
+        .or_else(|| v.get("nsec"))
+        .and_then(|n| n.as_f64())
+        .unwrap_or(0.0);
+    Some(sec + ns * 1e-9)
+}
+
+fn cdr_stamp(v: &Value) -> Option<f64> {
+    match v {
+        Value::Struct(fs) if fs.len() == 2 => Some(fs[0].as_f64()? + fs[1].as_f64()? * 1e-9),
+        _ => None,
+    }
+}
+
+/// Reads one top-level record at `offset`: (opcode, body range) or why not.
+fn record_at(buf: &[u8], offset: usize) -> Result<(u8, std::ops::Range<usize>), String> {
+    let left = buf.len().saturating_sub(offset);
+    if left < 9 {
+        return Err(format!(
+            "expected a record header (opcode + 8-byte length), found {left} bytes: the file is truncated"
+        ));
+    }
+    let op = buf[offset];
+    let mut len_bytes = [0u8; 8];
+    len_bytes.copy_from_slice(&buf[offset + 1..offset + 9]);
+    let len = u64::from_le_bytes(len_bytes);
+    let start = offset + 9;
+    if len > (buf.len() - start) as u64 {
+        return Err(format!(
+            "record (opcode 0x{op:02x}) of {len} bytes, but only {} bytes are left: the file is truncated",
+            buf.len() - start
+        ));
+    }
+    Ok((op, start..start + len as usize))
+}
+
+/// Reads an MCAP file held in memory (the file is named `path` in messages).
+pub fn import_bytes(buf: &[u8], path: &Path, map: &RecorderMap) -> Result<Recording, ImportError> {
+    if !buf.starts_with(MAGIC) {
+        return Err(ImportError::Incompatible {
+            file: path.to_path_buf(),
+            format: Format::Mcap,
+            reason: "expected the MCAP magic 89 4D 43 41 50 30 0D 0A at byte 0".into(),
+        });
+    }
+    let resolved: Vec<ResolvedChannel> = map.resolve()?;
+    let mut by_topic: HashMap<String, Vec<usize>> = HashMap::new();
+    for (k, rc) in resolved.iter().enumerate() {
+        if let Some(t) = &rc.spec.topic {
+            by_topic.entry(t.clone()).or_default().push(k);
+        }
+    }
+    let channels = resolved.iter().map(ResolvedChannel::new_channel).collect();
+    let mut st = State {
+        opts: map.mcap.clone().unwrap_or(McapOptions {
+            time: McapTime::LogTime,
+            stamp_field: None,
+            time_offset_s: 0.0,
+        }),
+        resolved,
+        by_topic,
+        channels,
+        schemas: HashMap::new(),
+        chans: HashMap::new(),
+        warnings: Warnings::new(path),
+        messages: 0,
+    };
+
+    // indexed read when there is a summary with chunk indexes
+    let summary = match ::mcap::read::Summary::read(buf) {
+        Ok(s) => s,
+        Err(e) => {
+            st.warnings.push(
+                Position::File,
+                format!(
+                    "no readable summary ({e}); reading the file linearly to recover its messages"
+                ),
+            );
+            None
+        }
+    };
+    let mut indexed = false;
+    if let Some(s) = summary.filter(|s| !s.chunk_indexes.is_empty()) {
+        indexed = true;
+        for (id, sc) in &s.schemas {
+            st.schemas.insert(
+                *id,
+                SchemaRec {
+                    name: sc.name.clone(),
+                    encoding: sc.encoding.clone(),
+                    data: sc.data.to_vec(),
+                },
+            );
+        }
+        for (id, c) in &s.channels {
+            st.chans.insert(
+                *id,
+                ChanRec {
+                    topic: c.topic.clone(),
+                    schema_id: c.schema.as_ref().map(|s| s.id).unwrap_or(0),
+                    encoding: c.message_encoding.clone(),
+                    decoder: None,
+                },
+            );
+        }
+        let wanted: Vec<u16> = st
+            .chans
+            .iter()
+            .filter(|(_, c)| st.by_topic.contains_key(&c.topic))
+            .map(|(id, _)| *id)
+            .collect();
+        let mut idx = s.chunk_indexes.clone();
+        idx.sort_by_key(|c| (c.message_start_time, c.chunk_start_offset));
+        for ci in &idx {
+            if !ci.message_index_offsets.is_empty()
+                && !ci.message_index_offsets.keys().any(|k| wanted.contains(k))
+            {
+                continue;
+            }
+            let offset = ci.chunk_start_offset;
+            let parsed = usize::try_from(offset)
+                .map_err(|e| e.to_string())
+                .and_then(|o| record_at(buf, o))
+                .and_then(|(op, body)| {
+                    ::mcap::read::parse_record(op, &buf[body]).map_err(|e| e.to_string())
+                });
+            match parsed {
+                Ok(Record::Chunk { header, data }) => st.chunk(header, &data, offset),
+                Ok(_) => st.warnings.push(
+                    Position::Byte { offset },
+                    "the chunk index points at a record that is not a chunk; skipped",
+                ),
+                Err(e) => st.warnings.push(
+                    Position::Byte { offset },
+                    format!("indexed chunk: {e}; skipped"),
+                ),
+            }
+        }
+    }
+    if !indexed {
+        let mut offset = MAGIC.len();
+        // the header record must come first; after that, any record
+        loop {
+            if offset == buf.len() {
+                st.warnings.push(
+                    Position::Byte {
+                        offset: offset as u64,
+                    },
+                    "the file ends without a footer (truncated); messages up to here were read",
+                );
+                break;
+            }
+            let (op, body) = match record_at(buf, offset) {
+                Ok(r) => r,
+                Err(e) => {
+                    st.warnings.push(
+                        Position::Byte {
+                            offset: offset as u64,
+                        },
+                        format!("{e}; messages before this point were read"),
+                    );
+                    break;
+                }
+            };
+            let next = body.end;
+            match ::mcap::read::parse_record(op, &buf[body]) {
+                Ok(rec) => {
+                    if !st.record(rec, offset as u64, false) {
+                        break;
+                    }
+                }
+                Err(e) => st.warnings.push(
+                    Position::Byte {
+                        offset: offset as u64,
+                    },
+                    format!("damaged record (opcode 0x{op:02x}): {e}; skipped"),
+                ),
+            }
+            offset = next;
+        }
+    }
+    for c in &mut st.channels {
+        c.sort_by_time();
+    }
+    if st.messages == 0 && !st.by_topic.is_empty() {
+        st.warnings.push(
+            Position::File,
+            format!(
+                "no message on any mapped topic ({})",
+                st.by_topic.keys().cloned().collect::<Vec<_>>().join(", ")
+            ),
+        );
+    }
+    Ok(Recording {
+        source: path.to_path_buf(),
+        format: Format::Mcap,
+        channels: st.channels,
+        warnings: st.warnings.finish(),
+    })
+}

@@ -175,6 +175,9 @@ pub struct Arinc717Options {
     /// little-endian unit, low 12 bits); omitted: detected.
     #[serde(default)]
     pub word_format: Option<String>,
+    /// Time of the first frame's subframe 1, s (raw frames carry no time base).
+    #[serde(default)]
+    pub start_time_s: f64,
 }
 
 /// One channel of the map.
@@ -395,7 +398,7 @@ impl RecorderMap {
                     spec.sign
                 )));
             }
-            if !(spec.scale.is_finite() && spec.scale != 0.0) || !spec.offset.is_finite() {
+            if !(spec.scale.is_finite() && spec.scale != 0.0 && spec.offset.is_finite()) {
                 return Err(self.err(format!(
                     "channel '{label}': scale must be finite and non-zero and offset finite"
                 )));

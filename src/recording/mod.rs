@@ -18,12 +18,12 @@
 //! [`export::export_arinc717`] writes raw frames from a simulated flight;
 //! [`cli`] holds `recon import` / `recon export`.
 
-//TMP pub mod arinc717;
+pub mod arinc717;
 pub mod cdr;
 pub mod channel_map;
-//TMP pub mod cli;
+pub mod cli;
 pub mod csv;
-//TMP pub mod export;
+pub mod export;
 pub mod mcap;
 #[allow(clippy::module_inception)]
 pub mod recording;
@@ -163,10 +163,6 @@ pub fn import_as(path: &Path, map: &RecorderMap, format: Format) -> Result<Recor
     match format {
         Format::Csv => csv::CsvImporter.import(path, map),
         Format::Mcap => mcap::McapImporter.import(path, map),
-        _ => Err(ImportError::Incompatible {
-            file: path.to_path_buf(),
-            format,
-            reason: "TMP".into(),
-        }),
+        Format::Arinc717 => arinc717::Arinc717Importer.import(path, map),
     }
 }

@@ -478,7 +478,7 @@ impl Recording {
         let Some((t0, t1)) = self.span() else {
             return Vec::new();
         };
-        if !(rate_hz > 0.0) || !rate_hz.is_finite() {
+        if rate_hz.is_nan() || rate_hz <= 0.0 || !rate_hz.is_finite() {
             return Vec::new();
         }
         let n = ((t1 - t0) * rate_hz + 1e-9).floor() as usize + 1;

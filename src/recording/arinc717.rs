@@ -1,0 +1,1079 @@
+//! ARINC 717 raw flight-data-recorder frames: frame layouts as data, and the
+//! reader.
+//!
+//! An ARINC 717 stream is a sequence of subframes of `words_per_second`
+//! 12-bit words (64, 128, 256, 512 or 1024); one subframe lasts one second and
+//! four subframes make a frame. Word 1 of each subframe is its sync word
+//! (0x247, 0x5B8, 0xA47, 0xDB8 by default). A superframe counter in a fixed
+//! word counts frames modulo the superframe cycle, so parameters recorded
+//! once per superframe can be placed. A parameter occupies one or more parts
+//! (word, bit range) in some or all subframes; its rate follows from the
+//! layout. Formats: BNR (binary, optionally two's complement with the sign in
+//! the top bit), BCD (4-bit digits), discrete (the raw bits); calibration
+//! turns the raw count into engineering units (a polynomial or a breakpoint
+//! table).
+//!
+//! Two file forms are read: 16-bit-aligned words (each word in the low 12
+//! bits of a little-endian u16; what most FDR download tools write) and a
+//! packed 12-bit bitstream (two words in three bytes, least significant bit
+//! first). The reader looks for two consecutive sync words one subframe
+//! apart (at any byte for aligned files, at any bit for bitstreams), then
+//! reads subframe by subframe. A subframe whose sync word is wrong while the
+//! next subframe's is right is skipped as damaged (position and count
+//! reported); when neither is found, sync is lost, reported, and searched for
+//! again from there on. Sample times come from the stream position (one
+//! second per subframe), so the time base survives damaged and lost
+//! subframes.
+
+use super::channel_map::ResolvedChannel;
+use super::{Channel, Format, ImportError, Importer, Position, RecorderMap, Recording, Warnings};
+use crate::units;
+use std::path::{Path, PathBuf};
+
+/// Default sync words of subframes 1–4.
+pub const DEFAULT_SYNC: [u16; 4] = [0x247, 0x5B8, 0xA47, 0xDB8];
+
+/// How words are stored in the file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WordFormat {
+    /// Each word in the low 12 bits of a little-endian 16-bit unit.
+    Aligned16,
+    /// A continuous bitstream of 12-bit words, least significant bit first
+    /// (two words in three bytes).
+    Packed12,
+}
+
+impl WordFormat {
+    fn stride_bits(self) -> usize {
+        match self {
+            WordFormat::Aligned16 => 16,
+            WordFormat::Packed12 => 12,
+        }
+    }
+    fn search_step_bits(self) -> usize {
+        match self {
+            WordFormat::Aligned16 => 8,
+            WordFormat::Packed12 => 1,
+        }
+    }
+    pub fn parse(s: &str) -> Option<WordFormat> {
+        match s {
+            "aligned16" => Some(WordFormat::Aligned16),
+            "packed12" => Some(WordFormat::Packed12),
+            _ => None,
+        }
+    }
+}
+
+fn default_sync() -> Vec<u16> {
+    DEFAULT_SYNC.to_vec()
+}
+
+/// The whole layout file.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Layout {
+    pub layout: LayoutInfo,
+    #[serde(default)]
+    pub superframe: Option<SuperframeCounter>,
+    #[serde(default, rename = "parameter")]
+    pub parameters: Vec<Parameter>,
+    #[serde(skip)]
+    pub path: PathBuf,
+}
+
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LayoutInfo {
+    pub name: String,
+    /// Words per subframe (= per second): 64, 128, 256, 512 or 1024.
+    pub words_per_second: u32,
+    /// Sync words of subframes 1..4.
+    #[serde(default = "default_sync")]
+    pub sync_words: Vec<u16>,
+}
+
+/// Where the superframe (frame) counter is.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SuperframeCounter {
+    /// Subframe (1..4) holding the counter.
+    pub subframe: u8,
+    /// Word (2..words_per_second).
+    pub word: u32,
+    /// Bit range `[lsb, msb]`, 1-based (bit 1 = least significant).
+    pub bits: [u8; 2],
+    /// Frames per superframe (the counter counts 0..cycle-1).
+    pub cycle: u32,
+}
+
+/// Parameter encodings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Encoding {
+    /// Binary; with `signed = true` two's complement, sign in the top bit.
+    Bnr,
+    /// Binary-coded decimal: 4-bit digits, least significant digit in the low bits.
+    Bcd,
+    /// The raw bits as an unsigned number (discretes, packed flags).
+    Discrete,
+}
+
+/// One part of a parameter: a word and a bit range in it.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Part {
+    /// Word within the subframe (2..=words_per_second; word 1 is the sync word).
+    /// For a parameter sampled in several words, the offset from the sample's word.
+    #[serde(default)]
+    pub word: Option<u32>,
+    #[serde(default)]
+    pub word_offset: Option<u32>,
+    /// `[lsb, msb]`, 1-based.
+    pub bits: [u8; 2],
+}
+
+/// Raw count → engineering units.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "snake_case")]
+pub enum Calibration {
+    /// `eng = c[0] + c[1]·raw + c[2]·raw² + …`
+    Polynomial(Vec<f64>),
+    /// Breakpoints `[raw, eng]`, raw increasing; linear between, clamped outside.
+    Table(Vec<[f64; 2]>),
+}
+
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Parameter {
+    pub name: String,
+    /// Engineering unit after calibration.
+    pub unit: String,
+    #[serde(default = "bnr")]
+    pub encoding: Encoding,
+    #[serde(default)]
+    pub signed: bool,
+    /// Subframes (1..4) the parameter is in; default all four.
+    #[serde(default)]
+    pub subframes: Option<Vec<u8>>,
+    /// Words of the subframe a sample starts at (one sample per word listed).
+    #[serde(default)]
+    pub words: Vec<u32>,
+    /// Bit range for single-part parameters.
+    #[serde(default)]
+    pub bits: Option<[u8; 2]>,
+    /// Parts, most significant first, for parameters spread over words.
+    #[serde(default)]
+    pub parts: Vec<Part>,
+    /// Recorded only in the frame whose superframe counter equals this.
+    #[serde(default)]
+    pub superframe_frame: Option<u32>,
+    /// Default: `polynomial = [0, 1]` (raw count = engineering value).
+    #[serde(default)]
+    pub calibration: Option<Calibration>,
+    /// Engineering range; values outside are reported and dropped.
+    #[serde(default)]
+    pub range: Option<[f64; 2]>,
+}
+
+fn bnr() -> Encoding {
+    Encoding::Bnr
+}
+
+/// A parameter checked and flattened: its sample slots and bit parts.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CompiledParam {
+    pub index: usize,
+    pub subframes: Vec<u8>,
+    /// Sample slots: word positions (1-based) of the first part.
+    pub words: Vec<u32>,
+    /// (word offset from the slot word, lsb, msb), most significant first.
+    pub parts: Vec<(i64, u8, u8)>,
+    pub total_bits: u32,
+}
+
+impl Layout {
+    pub fn load(path: &Path) -> Result<Layout, ImportError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ImportError::io(path, e))?;
+        Self::parse(&text, path)
+    }
+
+    pub fn parse(text: &str, path: &Path) -> Result<Layout, ImportError> {
+        let mut l: Layout = toml::from_str(text).map_err(|e| {
+            let at = e
+                .span()
+                .map(|s| Position::Row {
+                    row: text[..s.start.min(text.len())].matches('\n').count() as u64 + 1,
+                    column: None,
+                    name: None,
+                })
+                .unwrap_or(Position::File);
+            ImportError::Map {
+                file: path.to_path_buf(),
+                at,
+                message: e.message().to_string(),
+            }
+        })?;
+        l.path = path.to_path_buf();
+        l.compile()?;
+        Ok(l)
+    }
+
+    fn err(&self, message: String) -> ImportError {
+        ImportError::Map {
+            file: self.path.clone(),
+            at: Position::File,
+            message,
+        }
+    }
+
+    /// Checks the layout and flattens every parameter.
+    pub fn compile(&self) -> Result<Vec<CompiledParam>, ImportError> {
+        let wps = self.layout.words_per_second;
+        if ![64, 128, 256, 512, 1024].contains(&wps) {
+            return Err(self.err(format!(
+                "words_per_second must be 64, 128, 256, 512 or 1024, found {wps}"
+            )));
+        }
+        if self.layout.sync_words.len() != 4 || self.layout.sync_words.iter().any(|&s| s > 0xFFF) {
+            return Err(self.err("sync_words must be four 12-bit words".into()));
+        }
+        if let Some(sf) = &self.superframe {
+            if !(1..=4).contains(&sf.subframe) || !(2..=wps).contains(&sf.word) {
+                return Err(self.err(format!(
+                    "superframe counter at subframe {} word {}: expected subframe 1..4, word 2..{wps}",
+                    sf.subframe, sf.word
+                )));
+            }
+            check_bits(sf.bits).map_err(|m| self.err(format!("superframe counter: {m}")))?;
+            let width = u32::from(sf.bits[1] - sf.bits[0] + 1);
+            if sf.cycle == 0 || u64::from(sf.cycle) > 1u64 << width {
+                return Err(self.err(format!(
+                    "superframe cycle {} does not fit in {width} bits",
+                    sf.cycle
+                )));
+            }
+        }
+        let mut out = Vec::new();
+        for (index, p) in self.parameters.iter().enumerate() {
+            let e = |m: String| self.err(format!("parameter '{}': {m}", p.name));
+            units::unit(&p.unit).map_err(|u| e(u.to_string()))?;
+            let subframes = p.subframes.clone().unwrap_or(vec![1, 2, 3, 4]);
+            if subframes.is_empty() || subframes.iter().any(|s| !(1..=4).contains(s)) {
+                return Err(e("subframes must be in 1..4".into()));
+            }
+            let mut parts = Vec::new();
+            let words: Vec<u32>;
+            if p.parts.is_empty() {
+                let bits = p.bits.unwrap_or([1, 12]);
+                check_bits(bits).map_err(&e)?;
+                parts.push((0i64, bits[0], bits[1]));
+                words = p.words.clone();
+            } else {
+                if p.bits.is_some() {
+                    return Err(e("give `bits` or `parts`, not both".into()));
+                }
+                let first_word = p.parts[0].word;
+                words = match (first_word, p.words.is_empty()) {
+                    (Some(w), true) => vec![w],
+                    (None, false) => p.words.clone(),
+                    _ => {
+                        return Err(e(
+                            "parts: give the first part's `word`, or `words` with each part's `word_offset`".into(),
+                        ));
+                    }
+                };
+                for part in &p.parts {
+                    check_bits(part.bits).map_err(&e)?;
+                    let off = match (part.word, part.word_offset, first_word) {
+                        (Some(w), None, Some(w0)) => i64::from(w) - i64::from(w0),
+                        (None, Some(o), None) => i64::from(o),
+                        _ => {
+                            return Err(e(
+                                "every part has `word` (absolute) or every part `word_offset`"
+                                    .into(),
+                            ));
+                        }
+                    };
+                    parts.push((off, part.bits[0], part.bits[1]));
+                }
+            }
+            if words.is_empty() {
+                return Err(e("no `words` to sample the parameter in".into()));
+            }
+            for &w in &words {
+                for &(off, _, _) in &parts {
+                    let ww = i64::from(w) + off;
+                    if ww < 2 || ww > i64::from(wps) {
+                        return Err(e(format!(
+                            "word {ww} is outside 2..{wps} (word 1 holds the sync word)"
+                        )));
+                    }
+                }
+            }
+            let total_bits: u32 = parts.iter().map(|&(_, a, b)| u32::from(b - a + 1)).sum();
+            if total_bits > 48 {
+                return Err(e(format!("{total_bits} bits: at most 48")));
+            }
+            if p.encoding == Encoding::Bcd && p.signed {
+                return Err(e("BCD parameters are unsigned here".into()));
+            }
+            if p.superframe_frame.is_some() {
+                match &self.superframe {
+                    None => return Err(e("superframe_frame needs a [superframe] counter".into())),
+                    Some(sf) if p.superframe_frame >= Some(sf.cycle) => {
+                        return Err(e(format!(
+                            "superframe_frame must be below the cycle {}",
+                            sf.cycle
+                        )));
+                    }
+                    _ => {}
+                }
+            }
+            match &p.calibration {
+                Some(Calibration::Polynomial(c))
+                    if c.is_empty() || c.iter().any(|x| !x.is_finite()) =>
+                {
+                    return Err(e("calibration polynomial needs finite coefficients".into()));
+                }
+                Some(Calibration::Table(t))
+                    if t.len() < 2
+                        || t.windows(2).any(|w| {
+                            w[1][0].partial_cmp(&w[0][0]) != Some(std::cmp::Ordering::Greater)
+                        })
+                        || t.iter().any(|r| !r[1].is_finite()) =>
+                {
+                    return Err(e(
+                        "calibration table needs ≥ 2 rows with raw increasing".into()
+                    ));
+                }
+                _ => {}
+            }
+            out.push(CompiledParam {
+                index,
+                subframes,
+                words,
+                parts,
+                total_bits,
+            });
+        }
+        // two parameters must not claim the same bits
+        let mut owner: std::collections::HashMap<(u8, i64, u8), &str> = Default::default();
+        for c in &out {
+            let p = &self.parameters[c.index];
+            for &s in &c.subframes {
+                for &w in &c.words {
+                    for &(off, lo, hi) in &c.parts {
+                        for b in lo..=hi {
+                            let key = (s, i64::from(w) + off, b);
+                            if p.superframe_frame.is_some() {
+                                continue; // shared between frames by design
+                            }
+                            if let Some(other) = owner.insert(key, &p.name) {
+                                return Err(self.err(format!(
+                                    "parameters '{other}' and '{}' both use subframe {s} word {} bit {b}",
+                                    p.name, key.1
+                                )));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    pub fn sync(&self, subframe0: usize) -> u16 {
+        self.layout.sync_words[subframe0 % 4]
+    }
+}
+
+fn check_bits(bits: [u8; 2]) -> Result<(), String> {
+    if bits[0] < 1 || bits[1] > 12 || bits[0] > bits[1] {
+        return Err(format!(
+            "bits [{}, {}]: expected [lsb, msb] with 1 <= lsb <= msb <= 12",
+            bits[0], bits[1]
+        ));
+    }
+    Ok(())
+}
+
+/// Extracts bits `lo..=hi` (1-based) of a 12-bit word.
+pub fn field(word: u16, lo: u8, hi: u8) -> u64 {
+    let width = u32::from(hi - lo + 1);
+    (u64::from(word) >> (lo - 1)) & ((1u64 << width) - 1)
+}
+
+impl Parameter {
+    /// Raw assembled bits → the raw count (sign, BCD applied).
+    pub fn raw_count(&self, bits: u64, total_bits: u32) -> Option<f64> {
+        match self.encoding {
+            Encoding::Bnr if self.signed => {
+                let sign = 1u64 << (total_bits - 1);
+                let v = if bits & sign != 0 {
+                    bits as i64 - (1i64 << total_bits)
+                } else {
+                    bits as i64
+                };
+                Some(v as f64)
+            }
+            Encoding::Bnr | Encoding::Discrete => Some(bits as f64),
+            Encoding::Bcd => {
+                let mut v = 0u64;
+                let mut mul = 1u64;
+                let mut b = bits;
+                let mut left = total_bits;
+                while left > 0 {
+                    let d = b & 0xF;
+                    if d > 9 {
+                        return None;
+                    }
+                    v += d * mul;
+                    mul *= 10;
+                    b >>= 4;
+                    left = left.saturating_sub(4);
+                }
+                Some(v as f64)
+            }
+        }
+    }
+
+    /// Raw count range `(min, max)` the bits can hold.
+    pub fn count_range(&self, total_bits: u32) -> (f64, f64) {
+        match self.encoding {
+            Encoding::Bnr if self.signed => (
+                -((1u64 << (total_bits - 1)) as f64),
+                ((1u64 << (total_bits - 1)) - 1) as f64,
+            ),
+            Encoding::Bcd => {
+                let full = total_bits / 4;
+                let top = total_bits % 4;
+                let max = (10f64.powi(full as i32) - 1.0)
+                    + if top > 0 {
+                        (((1u64 << top) - 1).min(9)) as f64 * 10f64.powi(full as i32)
+                    } else {
+                        0.0
+                    };
+                (0.0, max)
+            }
+            _ => (0.0, ((1u64 << total_bits) - 1) as f64),
+        }
+    }
+
+    /// Raw count → bits (inverse of [`raw_count`](Self::raw_count)).
+    pub fn count_bits(&self, count: f64, total_bits: u32) -> u64 {
+        let (lo, hi) = self.count_range(total_bits);
+        let c = count.round().clamp(lo, hi) as i64;
+        match self.encoding {
+            Encoding::Bnr if self.signed => (c as u64) & ((1u64 << total_bits) - 1),
+            Encoding::Bcd => {
+                let mut v = c as u64;
+                let mut out = 0u64;
+                let mut shift = 0;
+                while v > 0 && shift < 48 {
+                    out |= (v % 10) << shift;
+                    v /= 10;
+                    shift += 4;
+                }
+                out
+            }
+            _ => c as u64,
+        }
+    }
+
+    /// Raw count → engineering value.
+    pub fn calibrate(&self, count: f64) -> f64 {
+        match &self.calibration {
+            None => count,
+            Some(Calibration::Polynomial(c)) => c.iter().rev().fold(0.0, |acc, &k| acc * count + k),
+            Some(Calibration::Table(t)) => {
+                let i = t.partition_point(|r| r[0] <= count);
+                if i == 0 {
+                    t[0][1]
+                } else if i == t.len() {
+                    t[t.len() - 1][1]
+                } else {
+                    let (a, b) = (t[i - 1], t[i]);
+                    a[1] + (count - a[0]) / (b[0] - a[0]) * (b[1] - a[1])
+                }
+            }
+        }
+    }
+
+    /// Engineering value → raw count (nearest count), within the count range.
+    pub fn uncalibrate(&self, eng: f64, total_bits: u32) -> f64 {
+        let (lo, hi) = self.count_range(total_bits);
+        let count = match &self.calibration {
+            None => eng,
+            Some(Calibration::Polynomial(c)) if c.len() <= 2 => {
+                let slope = c.get(1).copied().unwrap_or(0.0);
+                if slope == 0.0 {
+                    lo
+                } else {
+                    (eng - c[0]) / slope
+                }
+            }
+            _ => {
+                // monotonic search over the count range (bisection on f(count) - eng)
+                let f = |x: f64| self.calibrate(x) - eng;
+                let (mut a, mut b) = (lo, hi);
+                let increasing = self.calibrate(hi) >= self.calibrate(lo);
+                for _ in 0..80 {
+                    let m = 0.5 * (a + b);
+                    if (f(m) < 0.0) == increasing {
+                        a = m;
+                    } else {
+                        b = m;
+                    }
+                }
+                0.5 * (a + b)
+            }
+        };
+        // pick the neighbouring count that calibrates closest
+        let c0 = count.floor().clamp(lo, hi);
+        let c1 = count.ceil().clamp(lo, hi);
+        if (self.calibrate(c0) - eng).abs() <= (self.calibrate(c1) - eng).abs() {
+            c0
+        } else {
+            c1
+        }
+    }
+
+    /// The largest engineering step of one count (the resolution), over the range.
+    pub fn resolution(&self, total_bits: u32) -> f64 {
+        let (lo, hi) = self.count_range(total_bits);
+        match &self.calibration {
+            None => 1.0,
+            Some(Calibration::Polynomial(c)) if c.len() <= 2 => {
+                c.get(1).copied().unwrap_or(0.0).abs()
+            }
+            _ => {
+                let n = 4096.0_f64.min(hi - lo);
+                let step = (hi - lo) / n;
+                let mut worst: f64 = 0.0;
+                let mut x = lo;
+                while x < hi {
+                    worst = worst.max((self.calibrate(x + 1.0) - self.calibrate(x)).abs());
+                    x += step;
+                }
+                worst
+            }
+        }
+    }
+}
+
+/// Reads words from the raw bytes at bit positions.
+pub struct WordReader<'a> {
+    pub bytes: &'a [u8],
+    pub format: WordFormat,
+}
+
+impl WordReader<'_> {
+    pub fn total_bits(&self) -> usize {
+        self.bytes.len() * 8
+    }
+
+    /// The 12-bit word starting at bit `pos`, if the file holds it.
+    pub fn word(&self, pos: usize) -> Option<u16> {
+        match self.format {
+            WordFormat::Aligned16 => {
+                if !pos.is_multiple_of(8) {
+                    return None;
+                }
+                let i = pos / 8;
+                let b = self.bytes.get(i..i + 2)?;
+                Some(u16::from_le_bytes([b[0], b[1]]) & 0x0FFF)
+            }
+            WordFormat::Packed12 => {
+                if pos + 12 > self.total_bits() {
+                    return None;
+                }
+                let byte = pos / 8;
+                let shift = pos % 8;
+                let mut v: u32 = 0;
+                for k in 0..3 {
+                    v |= u32::from(*self.bytes.get(byte + k).unwrap_or(&0)) << (8 * k);
+                }
+                Some(((v >> shift) & 0x0FFF) as u16)
+            }
+        }
+    }
+}
+
+/// What the reader found, besides the samples.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FrameStats {
+    pub subframes_read: u64,
+    pub subframes_damaged: u64,
+    pub sync_losses: u64,
+    pub bytes_skipped: u64,
+}
+
+/// The ARINC 717 importer.
+pub struct Arinc717Importer;
+
+impl Importer for Arinc717Importer {
+    fn format(&self) -> Format {
+        Format::Arinc717
+    }
+    /// Raw frames have no magic: any binary data may be; the reader decides.
+    fn probe(&self, head: &[u8]) -> bool {
+        !head.is_empty()
+    }
+    fn import(&self, path: &Path, map: &RecorderMap) -> Result<Recording, ImportError> {
+        let bytes = std::fs::read(path).map_err(|e| ImportError::io(path, e))?;
+        let layout = load_layout(map)?;
+        import_bytes(&bytes, path, map, &layout).map(|(r, _)| r)
+    }
+}
+
+/// The layout a map names in `[arinc717] layout`.
+pub fn load_layout(map: &RecorderMap) -> Result<Layout, ImportError> {
+    let opts = map.arinc717.as_ref().ok_or_else(|| ImportError::Map {
+        file: map.path.clone(),
+        at: Position::File,
+        message: "the map has no [arinc717] section naming a frame layout".into(),
+    })?;
+    Layout::load(&map.dir().join(&opts.layout))
+}
+
+struct Target {
+    param: usize,
+    compiled: usize,
+    channel: usize,
+}
+
+/// Finds a lock: a sync word at `pos` and the next subframe's sync one subframe later.
+fn find_sync(
+    r: &WordReader<'_>,
+    layout: &Layout,
+    from: usize,
+    sub_bits: usize,
+) -> Option<(usize, usize)> {
+    let step = r.format.search_step_bits();
+    let total = r.total_bits();
+    let mut pos = from.div_ceil(step) * step;
+    while pos + 12 <= total {
+        if let Some(w) = r.word(pos)
+            && let Some(k) = layout.layout.sync_words.iter().position(|&s| s == w)
+        {
+            match r.word(pos + sub_bits) {
+                Some(next) if next == layout.sync(k + 1) => return Some((pos, k)),
+                // the last subframe of the file: one sync word is all there is
+                None if pos + sub_bits <= total => return Some((pos, k)),
+                _ => {}
+            }
+        }
+        pos += step;
+    }
+    None
+}
+
+/// Reads raw frames held in memory.
+pub fn import_bytes(
+    bytes: &[u8],
+    path: &Path,
+    map: &RecorderMap,
+    layout: &Layout,
+) -> Result<(Recording, FrameStats), ImportError> {
+    let compiled = layout.compile()?;
+    let resolved: Vec<ResolvedChannel> = map.resolve()?;
+    let mut channels: Vec<Channel> = resolved.iter().map(ResolvedChannel::new_channel).collect();
+    let mut targets = Vec::new();
+    for (ci, rc) in resolved.iter().enumerate() {
+        let Some(src) = &rc.spec.source else { continue };
+        let Some(pi) = layout.parameters.iter().position(|p| &p.name == src) else {
+            return Err(ImportError::Map {
+                file: map.path.clone(),
+                at: Position::File,
+                message: format!(
+                    "channel '{}': parameter '{src}' is not in the layout {}",
+                    rc.name,
+                    layout.path.display()
+                ),
+            });
+        };
+        let p = &layout.parameters[pi];
+        let lu = units::unit(&p.unit).map_err(|e| ImportError::Map {
+            file: layout.path.clone(),
+            at: Position::File,
+            message: format!("parameter '{}': {e}", p.name),
+        })?;
+        if lu.dimension != rc.source_unit.dimension {
+            return Err(ImportError::Map {
+                file: map.path.clone(),
+                at: Position::File,
+                message: format!(
+                    "channel '{}': unit '{}' is a {}, but layout parameter '{src}' is in '{}' ({})",
+                    rc.name, rc.spec.unit, rc.source_unit.dimension, p.unit, lu.dimension
+                ),
+            });
+        }
+        let k = pi; // compile() keeps the parameters' order
+        let cp = &compiled[k];
+        channels[ci].resolution_si =
+            Some((rc.to_si(p.resolution(cp.total_bits)) - rc.to_si(0.0)).abs());
+        targets.push(Target {
+            param: pi,
+            compiled: k,
+            channel: ci,
+        });
+    }
+    let opts = map.arinc717.as_ref();
+    let forced = match opts.and_then(|o| o.word_format.as_deref()) {
+        None => None,
+        Some(s) => Some(WordFormat::parse(s).ok_or_else(|| ImportError::Map {
+            file: map.path.clone(),
+            at: Position::File,
+            message: format!(
+                "arinc717.word_format must be \"aligned16\" or \"packed12\", found '{s}'"
+            ),
+        })?),
+    };
+    let wps = layout.layout.words_per_second as usize;
+    // detect the word format: the one that finds a sync first
+    let format = match forced {
+        Some(f) => f,
+        None => {
+            let a = find_sync(
+                &WordReader {
+                    bytes,
+                    format: WordFormat::Aligned16,
+                },
+                layout,
+                0,
+                wps * 16,
+            );
+            let p = find_sync(
+                &WordReader {
+                    bytes,
+                    format: WordFormat::Packed12,
+                },
+                layout,
+                0,
+                wps * 12,
+            );
+            match (a, p) {
+                (Some((pa, _)), Some((pp, _))) if pp < pa => WordFormat::Packed12,
+                (Some(_), _) => WordFormat::Aligned16,
+                (None, Some(_)) => WordFormat::Packed12,
+                (None, None) => {
+                    return Err(ImportError::format(
+                        path,
+                        Position::Byte { offset: 0 },
+                        format!(
+                            "no ARINC 717 sync found: expected two of the sync words {} one subframe \
+                             ({wps} words) apart, as 16-bit-aligned words or a packed 12-bit bitstream",
+                            layout
+                                .layout
+                                .sync_words
+                                .iter()
+                                .map(|s| format!("0x{s:03X}"))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    ));
+                }
+            }
+        }
+    };
+    let r = WordReader { bytes, format };
+    let stride = format.stride_bits();
+    let sub_bits = wps * stride;
+    let total = r.total_bits();
+    let mut warnings = Warnings::new(path);
+    let mut stats = FrameStats::default();
+    let start_time = opts.map(|o| o.start_time_s).unwrap_or(0.0);
+
+    let Some((first, k0)) = find_sync(&r, layout, 0, sub_bits) else {
+        return Err(ImportError::format(
+            path,
+            Position::Byte { offset: 0 },
+            "no ARINC 717 sync found with the word format of the map",
+        ));
+    };
+    if first > 0 {
+        stats.bytes_skipped += (first / 8) as u64;
+        warnings.push(
+            Position::Byte { offset: 0 },
+            format!("{} bytes before the first sync word skipped", first / 8),
+        );
+    }
+    // subframe index (from the start of the first frame) of a stream position
+    let mut origin = first as f64 - (k0 * sub_bits) as f64;
+    let index_of = |pos: usize, origin: f64| -> u64 {
+        ((pos as f64 - origin) / sub_bits as f64).round().max(0.0) as u64
+    };
+    let frame_pos = |idx: u64, pos: usize, word: Option<u32>| Position::Frame {
+        frame: idx / 4 + 1,
+        subframe: (idx % 4) as u8 + 1,
+        word,
+        byte_offset: (pos / 8) as u64,
+    };
+
+    let mut pos = first;
+    let mut last_good: Option<usize> = None;
+    let mut frame_counter: Option<(u64, u64)> = None; // (frame index, counter value)
+    let mut current_counter: Option<u64> = None;
+    while pos + sub_bits <= total {
+        let idx = index_of(pos, origin);
+        let k = (idx % 4) as usize;
+        let expected = layout.sync(k);
+        let here = r.word(pos);
+        if here != Some(expected) {
+            let next_ok = r.word(pos + sub_bits) == Some(layout.sync(k + 1));
+            if next_ok {
+                stats.subframes_damaged += 1;
+                warnings.push(
+                    frame_pos(idx, pos, Some(1)),
+                    format!(
+                        "damaged subframe skipped: sync word {} where 0x{expected:03X} was expected",
+                        here.map(|w| format!("0x{w:03X}")).unwrap_or("(none)".into())
+                    ),
+                );
+                pos += sub_bits;
+                continue;
+            }
+            stats.sync_losses += 1;
+            let lost_at = pos;
+            // search from half a subframe back: a bit slip or dropped bytes
+            // move the next sync word earlier than expected
+            let from = (pos.saturating_sub(sub_bits / 2)).max(last_good.map_or(0, |g| g + 1));
+            match find_sync(&r, layout, from, sub_bits) {
+                Some((p2, k2)) => {
+                    // the subframe index nearest the stream position that has
+                    // the identity of the sync word found
+                    let mut new_idx = index_of(p2, origin).saturating_sub(1).max(idx);
+                    while (new_idx % 4) as usize != k2 {
+                        new_idx += 1;
+                    }
+                    let skipped = new_idx.saturating_sub(idx);
+                    stats.subframes_damaged += skipped;
+                    stats.bytes_skipped += (p2.abs_diff(lost_at) / 8) as u64;
+                    warnings.push(
+                        frame_pos(idx, lost_at, Some(1)),
+                        format!(
+                            "sync lost (found {} where 0x{expected:03X} was expected); re-acquired at byte {} \
+                             (frame {}, subframe {}), {skipped} subframes skipped",
+                            here.map(|w| format!("0x{w:03X}")).unwrap_or("(none)".into()),
+                            p2 / 8,
+                            new_idx / 4 + 1,
+                            k2 + 1
+                        ),
+                    );
+                    // realign the origin so times follow the stream position
+                    origin = p2 as f64 - new_idx as f64 * sub_bits as f64;
+                    pos = p2;
+                    continue;
+                }
+                None => {
+                    warnings.push(
+                        frame_pos(idx, lost_at, Some(1)),
+                        format!(
+                            "sync lost (found {} where 0x{expected:03X} was expected) and not found again; \
+                             the last {} bytes are not read",
+                            here.map(|w| format!("0x{w:03X}")).unwrap_or("(none)".into()),
+                            (total - lost_at) / 8
+                        ),
+                    );
+                    break;
+                }
+            }
+        }
+        stats.subframes_read += 1;
+        last_good = Some(pos);
+        let frame = idx / 4;
+        // superframe counter
+        if let Some(sf) = &layout.superframe
+            && usize::from(sf.subframe - 1) == k
+        {
+            let w = r.word(pos + (sf.word as usize - 1) * stride).unwrap_or(0);
+            let c = field(w, sf.bits[0], sf.bits[1]);
+            if let Some((f_prev, c_prev)) = frame_counter {
+                let expect = (c_prev + (frame - f_prev)) % u64::from(sf.cycle);
+                if c != expect {
+                    warnings.push(
+                        frame_pos(idx, pos, Some(sf.word)),
+                        format!("superframe counter {c}, expected {expect}"),
+                    );
+                }
+            }
+            frame_counter = Some((frame, c));
+            current_counter = Some(c);
+        } else if let Some((f_prev, c_prev)) = frame_counter {
+            current_counter = layout
+                .superframe
+                .as_ref()
+                .map(|sf| (c_prev + frame.saturating_sub(f_prev)) % u64::from(sf.cycle));
+        }
+        let t_sub = start_time + idx as f64;
+        for tg in &targets {
+            let cp = &compiled[tg.compiled];
+            if !cp.subframes.contains(&((k + 1) as u8)) {
+                continue;
+            }
+            let p = &layout.parameters[tg.param];
+            if let Some(n) = p.superframe_frame {
+                match current_counter {
+                    Some(c) if c == u64::from(n) => {}
+                    _ => continue,
+                }
+            }
+            let rc = &resolved[tg.channel];
+            for &w in &cp.words {
+                let mut bits = 0u64;
+                let mut ok = true;
+                for &(off, lo, hi) in &cp.parts {
+                    let ww = (i64::from(w) + off - 1) as usize;
+                    match r.word(pos + ww * stride) {
+                        Some(word) => bits = (bits << (hi - lo + 1)) | field(word, lo, hi),
+                        None => ok = false,
+                    }
+                }
+                if !ok {
+                    continue;
+                }
+                let t = t_sub + f64::from(w - 1) / wps as f64;
+                let Some(count) = p.raw_count(bits, cp.total_bits) else {
+                    warnings.push(
+                        frame_pos(idx, pos + (w as usize - 1) * stride, Some(w)),
+                        format!(
+                            "parameter '{}': 0x{bits:X} is not BCD; sample dropped",
+                            p.name
+                        ),
+                    );
+                    continue;
+                };
+                let eng = p.calibrate(count);
+                if let Some([lo, hi]) = p.range
+                    && !(lo..=hi).contains(&eng)
+                {
+                    warnings.push(
+                        frame_pos(idx, pos + (w as usize - 1) * stride, Some(w)),
+                        format!(
+                            "parameter '{}' = {eng} {}, outside its range {lo}..{hi}; sample dropped",
+                            p.name, p.unit
+                        ),
+                    );
+                    continue;
+                }
+                let c = &mut channels[tg.channel];
+                c.times.push(t);
+                c.values.push(rc.to_si(eng));
+            }
+        }
+        pos += sub_bits;
+    }
+    let tail = total.saturating_sub(pos);
+    if tail >= 8 * 2 && tail < sub_bits {
+        warnings.push(
+            Position::Byte {
+                offset: (pos / 8) as u64,
+            },
+            format!(
+                "{} bytes at the end are less than a subframe; not read",
+                tail / 8
+            ),
+        );
+    }
+    if stats.subframes_damaged > 0 || stats.sync_losses > 0 {
+        warnings.push(
+            Position::File,
+            format!(
+                "{} subframes read, {} damaged or lost subframes skipped, {} sync losses",
+                stats.subframes_read, stats.subframes_damaged, stats.sync_losses
+            ),
+        );
+    }
+    for c in &mut channels {
+        c.sort_by_time();
+    }
+    Ok((
+        Recording {
+            source: path.to_path_buf(),
+            format: Format::Arinc717,
+            channels,
+            warnings: warnings.finish(),
+        },
+        stats,
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bnr_bcd_and_calibration() {
+        let p = Parameter {
+            name: "x".into(),
+            unit: "deg".into(),
+            encoding: Encoding::Bnr,
+            signed: true,
+            subframes: None,
+            words: vec![2],
+            bits: None,
+            parts: vec![],
+            superframe_frame: None,
+            calibration: Some(Calibration::Polynomial(vec![0.0, 180.0 / 2048.0])),
+            range: None,
+        };
+        assert_eq!(p.raw_count(0xFFF, 12), Some(-1.0));
+        assert_eq!(p.raw_count(0x800, 12), Some(-2048.0));
+        assert_eq!(p.count_bits(-1.0, 12), 0xFFF);
+        assert!((p.calibrate(1024.0) - 90.0).abs() < 1e-12);
+        assert_eq!(p.uncalibrate(90.0, 12), 1024.0);
+        assert_eq!(p.uncalibrate(1000.0, 12), 2047.0); // clamped
+        let mut b = p.clone();
+        b.encoding = Encoding::Bcd;
+        b.signed = false;
+        b.calibration = None;
+        assert_eq!(b.raw_count(0x359, 12), Some(359.0));
+        assert_eq!(b.raw_count(0x3A9, 12), None);
+        assert_eq!(b.count_bits(359.0, 12), 0x359);
+        assert_eq!(b.count_range(11), (0.0, 799.0));
+        let mut t = p.clone();
+        t.signed = false;
+        t.calibration = Some(Calibration::Table(vec![
+            [0.0, 0.0],
+            [1000.0, 10.0],
+            [4095.0, 100.0],
+        ]));
+        assert!((t.calibrate(500.0) - 5.0).abs() < 1e-12);
+        let c = t.uncalibrate(50.0, 12);
+        assert!((t.calibrate(c) - 50.0).abs() <= 0.5 * t.resolution(12) + 1e-9);
+    }
+
+    #[test]
+    fn packed_and_aligned_words() {
+        let bytes = [0x47u8, 0x82, 0x5B, 0x00];
+        let r = WordReader {
+            bytes: &bytes,
+            format: WordFormat::Packed12,
+        };
+        assert_eq!(r.word(0), Some(0x247));
+        assert_eq!(r.word(12), Some(0x5B8));
+        assert_eq!(r.word(24), None);
+        let a = WordReader {
+            bytes: &[0x47, 0x02, 0xB8, 0x05],
+            format: WordFormat::Aligned16,
+        };
+        assert_eq!(a.word(0), Some(0x247));
+        assert_eq!(a.word(16), Some(0x5B8));
+        assert_eq!(a.word(8), Some(0x802 & 0xFFF));
+    }
+
+    #[test]
+    fn overlapping_bits_are_a_layout_error() {
+        let text = "[layout]\nname = \"x\"\nwords_per_second = 64\n\
+                    [[parameter]]\nname = \"A\"\nunit = \"1\"\nwords = [2]\nbits = [1, 8]\n\
+                    [[parameter]]\nname = \"B\"\nunit = \"1\"\nwords = [2]\nbits = [8, 12]\n";
+        let e = Layout::parse(text, Path::new("l.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("'A' and 'B' both use subframe 1 word 2 bit 8"),
+            "{e}"
+        );
+    }
+}

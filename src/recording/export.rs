@@ -15,7 +15,7 @@
 
 use super::arinc717::{self, Layout, WordFormat};
 use super::channel_map::ResolvedChannel;
-use super::{Channel, ImportError, Position, RecorderMap};
+use super::{Channel, ImportError, Position, RecorderMap, Recording};
 use crate::units::{self, Unit};
 use std::path::{Path, PathBuf};
 
@@ -339,4 +339,306 @@ pub fn export_arinc717_file(
     let (bytes, report) = export_arinc717(flight, map, &layout, format)?;
     std::fs::write(out, bytes).map_err(|e| ImportError::io(out, e))?;
     Ok(report)
+}
+
+/// A flight seen through a channel map: one channel per map channel whose
+/// column (variable name, or the channel's `name`) the flight has, sampled at
+/// the flight's rows. This is what a recorder with that map would have
+/// recorded at the flight's rate, without noise or quantisation.
+pub fn flight_to_recording(flight: &Flight, map: &RecorderMap) -> Result<Recording, ImportError> {
+    let resolved = map.resolve()?;
+    let mut channels = Vec::new();
+    for rc in &resolved {
+        let Some(col) = flight.column(&rc.name) else {
+            continue;
+        };
+        let mut c = rc.new_channel();
+        for (&t, &v) in flight.times.iter().zip(&col.values) {
+            if v.is_finite() {
+                c.times.push(t);
+                // the display unit of the flight column is the channel's SI already
+                c.values.push(v);
+            }
+        }
+        channels.push(c);
+    }
+    Ok(Recording {
+        source: flight.source.clone(),
+        format: super::Format::Csv,
+        channels,
+        warnings: Vec::new(),
+    })
+}
+
+/// The source text of a sample: a state label for discretes, else the number
+/// in the map's source unit, rounded to `decimals` if given.
+fn source_text(rc: &ResolvedChannel, si: f64) -> String {
+    if !si.is_finite() {
+        return String::new();
+    }
+    if let Some(states) = &rc.spec.states {
+        let v = rc.from_si(si);
+        if let Some((label, _)) = states
+            .iter()
+            .min_by(|a, b| (a.1 - v).abs().total_cmp(&(b.1 - v).abs()))
+        {
+            return label.clone();
+        }
+    }
+    let v = rc.from_si(si);
+    match rc.spec.resolution {
+        Some(r) if r > 0.0 => {
+            let q = (v / r).round() * r;
+            let decimals = (-r.log10()).ceil().max(0.0) as usize;
+            format!("{q:.decimals$}")
+        }
+        _ => super::recording::format_number(v),
+    }
+}
+
+/// Writes a recording as an FDR-style CSV export for `map`: a names row (the
+/// map's `source` columns), a units row, then one row per instant at which
+/// any channel has a sample, cells filled only where that channel has one.
+/// Values are in the map's source units, rounded to each channel's
+/// `resolution`; discretes are written as their state labels.
+pub fn write_fdr_csv<W: std::io::Write>(
+    rec: &Recording,
+    map: &RecorderMap,
+    out: W,
+) -> Result<(), ImportError> {
+    let opts = map.csv.as_ref().ok_or_else(|| ImportError::Map {
+        file: map.path.clone(),
+        at: Position::File,
+        message: "writing an FDR CSV needs the map's [csv] section (time_column)".into(),
+    })?;
+    let resolved = map.resolve()?;
+    let cols: Vec<(&ResolvedChannel, &Channel)> = resolved
+        .iter()
+        .filter(|rc| rc.spec.source.is_some())
+        .filter_map(|rc| rec.channel(&rc.name).map(|c| (rc, c)))
+        .collect();
+    let io = |e: std::io::Error| ImportError::io(&rec.source, e);
+    let mut w = std::io::BufWriter::new(out);
+    use std::io::Write as _;
+    let mut names = vec![opts.time_column.clone()];
+    let mut unit_row = vec!["s".to_string()];
+    for (rc, _) in &cols {
+        names.push(rc.spec.source.clone().unwrap_or_default());
+        unit_row.push(if rc.is_discrete() {
+            "discrete".into()
+        } else {
+            rc.spec.unit.clone()
+        });
+    }
+    writeln!(w, "{}", names.join(",")).map_err(io)?;
+    if opts.units_row.is_some() {
+        writeln!(w, "{}", unit_row.join(",")).map_err(io)?;
+    }
+    let mut all: Vec<f64> = cols
+        .iter()
+        .flat_map(|(_, c)| c.times.iter().copied())
+        .collect();
+    all.sort_by(f64::total_cmp);
+    all.dedup();
+    let mut cursor = vec![0usize; cols.len()];
+    for &t in &all {
+        let mut line = format!("{t:.3}");
+        for ((rc, c), k) in cols.iter().zip(cursor.iter_mut()) {
+            line.push(',');
+            while *k < c.times.len() && c.times[*k] < t {
+                *k += 1;
+            }
+            if *k < c.times.len() && c.times[*k] == t {
+                line.push_str(&source_text(rc, c.values[*k]));
+            }
+        }
+        writeln!(w, "{line}").map_err(io)?;
+    }
+    w.flush().map_err(io)
+}
+
+/// MCAP writing options.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct McapWriteOptions {
+    /// "zstd", "lz4" or "" (none).
+    pub compression: &'static str,
+    /// Target uncompressed chunk size, bytes.
+    pub chunk_size: u64,
+    /// Write the summary (indexes); false makes a file only a linear reader reads.
+    pub summary: bool,
+}
+
+impl Default for McapWriteOptions {
+    fn default() -> Self {
+        McapWriteOptions {
+            compression: "zstd",
+            chunk_size: 64 * 1024,
+            summary: true,
+        }
+    }
+}
+
+fn set_path(
+    obj: &mut serde_json::Map<String, serde_json::Value>,
+    path: &[&str],
+    v: serde_json::Value,
+) {
+    match path {
+        [] => {}
+        [last] => {
+            obj.insert((*last).to_string(), v);
+        }
+        [first, rest @ ..] => {
+            let entry = obj
+                .entry((*first).to_string())
+                .or_insert_with(|| serde_json::Value::Object(Default::default()));
+            if let serde_json::Value::Object(inner) = entry {
+                set_path(inner, rest, v);
+            }
+        }
+    }
+}
+
+/// Writes a recording as an MCAP log with JSON messages and jsonschema
+/// schemas, one topic per map topic: each message holds the fields of its
+/// topic's channels that have a sample at that instant (missing values are
+/// `null`), a `stamp {sec, nanosec}`, and log/publish time = the sample time.
+pub fn write_mcap_json<W: std::io::Write + std::io::Seek>(
+    rec: &Recording,
+    map: &RecorderMap,
+    out: W,
+    opts: McapWriteOptions,
+) -> Result<(), ImportError> {
+    let resolved = map.resolve()?;
+    let file = rec.source.clone();
+    let merr = |e: ::mcap::McapError| {
+        ImportError::format(&file, Position::File, format!("MCAP writer: {e}"))
+    };
+    let compression = match opts.compression {
+        "zstd" => Some(::mcap::Compression::Zstd),
+        "lz4" => Some(::mcap::Compression::Lz4),
+        _ => None,
+    };
+    let mut w = ::mcap::WriteOptions::new()
+        .compression(compression)
+        .chunk_size(Some(opts.chunk_size))
+        .profile("")
+        .library("recon")
+        .emit_summary_records(opts.summary)
+        .emit_summary_offsets(opts.summary)
+        .emit_statistics(opts.summary)
+        .emit_chunk_indexes(opts.summary)
+        .emit_message_indexes(opts.summary)
+        .create(out)
+        .map_err(merr)?;
+    // topics in map order
+    let mut topics: Vec<String> = Vec::new();
+    for rc in &resolved {
+        if let Some(t) = &rc.spec.topic
+            && !topics.contains(t)
+        {
+            topics.push(t.clone());
+        }
+    }
+    struct Topic<'a> {
+        id: u16,
+        cols: Vec<(&'a ResolvedChannel, &'a Channel)>,
+    }
+    let mut tops = Vec::new();
+    for t in &topics {
+        let cols: Vec<(&ResolvedChannel, &Channel)> = resolved
+            .iter()
+            .filter(|rc| rc.spec.topic.as_ref() == Some(t))
+            .filter_map(|rc| rec.channel(&rc.name).map(|c| (rc, c)))
+            .collect();
+        if cols.is_empty() {
+            continue;
+        }
+        let mut props = serde_json::Map::new();
+        props.insert(
+            "stamp".into(),
+            serde_json::json!({"type": "object", "properties": {"sec": {"type": "integer"}, "nanosec": {"type": "integer"}}}),
+        );
+        for (rc, _) in &cols {
+            let field = rc.spec.field.clone().unwrap_or_default();
+            let ty = if rc.is_discrete() {
+                serde_json::json!({"type": "string"})
+            } else {
+                serde_json::json!({"type": ["number", "null"]})
+            };
+            let parts: Vec<&str> = field.split('.').collect();
+            // nested objects for dotted paths
+            let mut node = ty;
+            for p in parts.iter().skip(1).rev() {
+                node = serde_json::json!({"type": "object", "properties": {*p: node}});
+            }
+            if let Some(first) = parts.first() {
+                props.insert((*first).to_string(), node);
+            }
+        }
+        let title = super::channel_map::snake_name(t);
+        let schema = serde_json::json!({"title": title, "type": "object", "properties": props});
+        let schema_id = w
+            .add_schema(&title, "jsonschema", schema.to_string().as_bytes())
+            .map_err(merr)?;
+        let id = w
+            .add_channel(schema_id, t, "json", &Default::default())
+            .map_err(merr)?;
+        tops.push(Topic { id, cols });
+    }
+    // all messages in time order across topics
+    let mut events: Vec<(f64, usize)> = Vec::new();
+    for (k, tp) in tops.iter().enumerate() {
+        let mut ts: Vec<f64> = tp
+            .cols
+            .iter()
+            .flat_map(|(_, c)| c.times.iter().copied())
+            .collect();
+        ts.sort_by(f64::total_cmp);
+        ts.dedup();
+        events.extend(ts.into_iter().map(|t| (t, k)));
+    }
+    events.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut seq = vec![0u32; tops.len()];
+    for (t, k) in events {
+        let tp = &tops[k];
+        let ns = (t * 1e9).round().max(0.0) as u64;
+        let mut obj = serde_json::Map::new();
+        obj.insert(
+            "stamp".into(),
+            serde_json::json!({"sec": ns / 1_000_000_000, "nanosec": ns % 1_000_000_000}),
+        );
+        for (rc, c) in &tp.cols {
+            let i = c.times.partition_point(|&x| x < t);
+            let v = if i < c.times.len() && c.times[i] == t {
+                let si = c.values[i];
+                if !si.is_finite() {
+                    serde_json::Value::Null
+                } else if rc.is_discrete() {
+                    serde_json::Value::String(source_text(rc, si))
+                } else {
+                    serde_json::json!(rc.from_si(si))
+                }
+            } else {
+                continue;
+            };
+            let field = rc.spec.field.clone().unwrap_or_default();
+            let parts: Vec<&str> = field.split('.').collect();
+            set_path(&mut obj, &parts, v);
+        }
+        let data = serde_json::Value::Object(obj).to_string();
+        seq[k] += 1;
+        w.write_to_known_channel(
+            &::mcap::records::MessageHeader {
+                channel_id: tp.id,
+                sequence: seq[k],
+                log_time: ns,
+                publish_time: ns,
+            },
+            data.as_bytes(),
+        )
+        .map_err(merr)?;
+    }
+    w.finish().map_err(merr)?;
+    Ok(())
 }

@@ -448,6 +448,100 @@ impl State {
     }
 }
 
+const OP_CHUNK: u8 = 0x06;
+
+/// Reads little-endian integers and MCAP strings from a slice, bounds-checked.
+struct Cursor<'a> {
+    buf: &'a [u8],
+    pos: usize,
+}
+
+impl<'a> Cursor<'a> {
+    fn take(&mut self, n: usize) -> Option<&'a [u8]> {
+        let end = self.pos.checked_add(n)?;
+        let s = self.buf.get(self.pos..end)?;
+        self.pos = end;
+        Some(s)
+    }
+    fn u64(&mut self) -> Option<u64> {
+        let mut a = [0u8; 8];
+        a.copy_from_slice(self.take(8)?);
+        Some(u64::from_le_bytes(a))
+    }
+    fn u32(&mut self) -> Option<u32> {
+        let mut a = [0u8; 4];
+        a.copy_from_slice(self.take(4)?);
+        Some(u32::from_le_bytes(a))
+    }
+}
+
+/// Decompresses as much of a cut-short stream as possible.
+fn partial_decompress(compression: &str, data: &[u8], limit: usize) -> Vec<u8> {
+    use std::io::Read;
+    fn drain<R: Read>(mut r: R, limit: usize) -> Vec<u8> {
+        let mut out = Vec::new();
+        let mut buf = [0u8; 16 * 1024];
+        while out.len() < limit {
+            match r.read(&mut buf) {
+                Ok(0) | Err(_) => break,
+                Ok(n) => out.extend_from_slice(&buf[..n]),
+            }
+        }
+        out.truncate(limit);
+        out
+    }
+    match compression {
+        "" => data[..data.len().min(limit)].to_vec(),
+        "zstd" => match zstd::stream::read::Decoder::new(data) {
+            Ok(d) => drain(d, limit),
+            Err(_) => Vec::new(),
+        },
+        "lz4" => match lz4::Decoder::new(data) {
+            Ok(d) => drain(d, limit),
+            Err(_) => Vec::new(),
+        },
+        _ => Vec::new(),
+    }
+}
+
+impl State {
+    /// Recovers the complete records at the start of a truncated chunk
+    /// (`body` is what the file holds of the chunk record's body).
+    fn salvage_chunk(&mut self, body: &[u8], offset: u64) -> u64 {
+        let mut c = Cursor { buf: body, pos: 0 };
+        let header = (|| {
+            let _start = c.u64()?;
+            let _end = c.u64()?;
+            let uncompressed = c.u64()?;
+            let _crc = c.u32()?;
+            let n = c.u32()? as usize;
+            let comp = String::from_utf8_lossy(c.take(n)?).into_owned();
+            let _compressed = c.u64()?;
+            Some((uncompressed, comp))
+        })();
+        let Some((uncompressed, comp)) = header else {
+            return 0;
+        };
+        // never trust the size field for more than the data could hold
+        let limit = usize::try_from(uncompressed)
+            .unwrap_or(usize::MAX)
+            .min(body.len().saturating_mul(64).max(1 << 20));
+        let data = partial_decompress(&comp, &body[c.pos..], limit);
+        let before = self.messages;
+        let mut pos = 0usize;
+        while let Ok((op, range)) = record_at(&data, pos) {
+            pos = range.end;
+            match ::mcap::read::parse_record(op, &data[range]) {
+                Ok(rec) => {
+                    self.record(rec, offset, true);
+                }
+                Err(_) => break,
+            }
+        }
+        self.messages - before
+    }
+}
+
 fn json_stamp(v: &serde_json::Value) -> Option<f64> {
     if let Some(x) = v.as_f64() {
         return Some(x);
@@ -608,6 +702,18 @@ pub fn import_bytes(buf: &[u8], path: &Path, map: &RecorderMap) -> Result<Record
             }
             let (op, body) = match record_at(buf, offset) {
                 Ok(r) => r,
+                Err(e) if buf.get(offset) == Some(&OP_CHUNK) => {
+                    // a chunk cut short: decompress what is there and keep its whole records
+                    let n =
+                        st.salvage_chunk(&buf[offset + 9.min(buf.len() - offset)..], offset as u64);
+                    st.warnings.push(
+                        Position::Byte {
+                            offset: offset as u64,
+                        },
+                        format!("{e}; {n} messages recovered from the start of this chunk"),
+                    );
+                    break;
+                }
                 Err(e) => {
                     st.warnings.push(
                         Position::Byte {

@@ -80,6 +80,9 @@ struct State {
     chans: HashMap<u16, ChanRec>,
     warnings: Warnings,
     messages: u64,
+    /// Per channel: messages that lacked the field (e.g. a short dynamic
+    /// array), and the first such message's position.
+    missing: HashMap<usize, (u64, Position)>,
 }
 
 fn json_path(field: &str) -> Vec<String> {
@@ -285,6 +288,7 @@ impl State {
             _ => log_time as f64 / 1e9,
         };
         let mut samples: Vec<(usize, f64)> = Vec::new();
+        let mut absent: Vec<usize> = Vec::new();
         let mut time = base_time;
         let mut problems: Vec<String> = Vec::new();
         match &ch.decoder {
@@ -321,7 +325,7 @@ impl State {
                                 }
                             )),
                         },
-                        None => problems.push(format!("field '{}' missing", p.join("."))),
+                        None => absent.push(*k),
                     }
                 }
             }
@@ -348,6 +352,10 @@ impl State {
                 for (k, p) in paths {
                     let rc = &self.resolved[*k];
                     let x = v.get(p);
+                    if x.is_none() {
+                        absent.push(*k);
+                        continue;
+                    }
                     let s = match x {
                         Some(Value::Str(s)) => Some(s.as_str()),
                         _ => None,
@@ -375,6 +383,10 @@ impl State {
             let c = &mut self.channels[k];
             c.times.push(t);
             c.values.push(si);
+        }
+        for k in absent {
+            let first = at();
+            self.missing.entry(k).or_insert((0, first)).0 += 1;
         }
         if !problems.is_empty() {
             let p = at();
@@ -614,6 +626,7 @@ pub fn import_bytes(buf: &[u8], path: &Path, map: &RecorderMap) -> Result<Record
         chans: HashMap::new(),
         warnings: Warnings::new(path),
         messages: 0,
+        missing: HashMap::new(),
     };
 
     // indexed read when there is a summary with chunk indexes
@@ -740,6 +753,20 @@ pub fn import_bytes(buf: &[u8], path: &Path, map: &RecorderMap) -> Result<Record
             }
             offset = next;
         }
+    }
+    let mut missing: Vec<(usize, (u64, Position))> = st.missing.drain().collect();
+    missing.sort_by_key(|(k, _)| *k);
+    for (k, (n, first)) in missing {
+        let rc = &st.resolved[k];
+        st.warnings.push(
+            first,
+            format!(
+                "field '{}' (channel '{}') is absent from {n} messages of its topic, the first here \
+                 (e.g. an array shorter than the index)",
+                rc.spec.field.as_deref().unwrap_or(""),
+                rc.name
+            ),
+        );
     }
     for c in &mut st.channels {
         c.sort_by_time();

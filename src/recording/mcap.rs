@@ -433,34 +433,87 @@ impl State {
     }
 
     fn chunk(&mut self, header: ::mcap::records::ChunkHeader, data: &[u8], offset: u64) {
-        let reader = match ::mcap::read::ChunkReader::new(header, data) {
-            Ok(r) => r,
-            Err(e) => {
-                self.warnings.push(
-                    Position::Byte { offset },
-                    format!("chunk cannot be read: {e}; skipped"),
-                );
-                return;
-            }
+        // the reader allocates the uncompressed size up front: refuse sizes no
+        // compression of these bytes can reach (a damaged header)
+        let plausible = if header.compression.is_empty() {
+            header.uncompressed_size == data.len() as u64
+        } else {
+            header.uncompressed_size
+                <= MAX_CHUNK_RATIO
+                    .saturating_mul(data.len() as u64)
+                    .max(1 << 20)
         };
-        for rec in reader {
-            match rec {
-                Ok(r) => {
-                    self.record(r, offset, true);
-                }
+        if !plausible {
+            self.warnings.push(
+                Position::Byte { offset },
+                format!(
+                    "chunk header claims {} bytes uncompressed from {} bytes ({}); damaged chunk skipped",
+                    header.uncompressed_size,
+                    data.len(),
+                    if header.compression.is_empty() { "uncompressed" } else { &header.compression }
+                ),
+            );
+            return;
+        }
+        if !["", "zstd", "lz4"].contains(&header.compression.as_str()) {
+            self.warnings.push(
+                Position::Byte { offset },
+                format!(
+                    "chunk compression '{}' is not supported (expected zstd, lz4 or none); skipped",
+                    header.compression
+                ),
+            );
+            return;
+        }
+        // decompressed here, not by mcap's chunk reader, so that a damaged
+        // record length inside cannot make it allocate without bound
+        let expected = usize::try_from(header.uncompressed_size).unwrap_or(usize::MAX);
+        let records = partial_decompress(&header.compression, data, expected);
+        if records.len() < expected {
+            self.warnings.push(
+                Position::Byte { offset },
+                format!(
+                    "chunk damaged: {} of its {expected} bytes decompress; the records in them are kept",
+                    records.len()
+                ),
+            );
+        }
+        self.records_in(&records, offset);
+    }
+
+    /// Reads the records of a decompressed chunk (messages located at the chunk's offset).
+    fn records_in(&mut self, records: &[u8], offset: u64) {
+        let mut pos = 0usize;
+        while pos < records.len() {
+            let (op, range) = match record_at(records, pos) {
+                Ok(r) => r,
                 Err(e) => {
                     self.warnings.push(
                         Position::Byte { offset },
-                        format!("chunk damaged: {e}; the rest of this chunk is skipped"),
+                        format!("chunk damaged at its byte {pos}: {e}; the rest of this chunk is skipped"),
                     );
                     break;
                 }
+            };
+            pos = range.end;
+            match ::mcap::read::parse_record(op, &records[range]) {
+                Ok(rec) => {
+                    self.record(rec, offset, true);
+                }
+                Err(e) => self.warnings.push(
+                    Position::Byte { offset },
+                    format!("damaged record (opcode 0x{op:02x}) at chunk byte {pos}: {e}; skipped"),
+                ),
             }
         }
     }
 }
 
 const OP_CHUNK: u8 = 0x06;
+
+/// Largest uncompressed/compressed ratio believed in a chunk header (zstd's
+/// practical maximum for very repetitive data is far below this).
+const MAX_CHUNK_RATIO: u64 = 1024;
 
 /// Reads little-endian integers and MCAP strings from a slice, bounds-checked.
 struct Cursor<'a> {
@@ -540,14 +593,12 @@ impl State {
             .min(body.len().saturating_mul(64).max(1 << 20));
         let data = partial_decompress(&comp, &body[c.pos..], limit);
         let before = self.messages;
+        // the cut record at the end is expected: keep the complete ones quietly
         let mut pos = 0usize;
         while let Ok((op, range)) = record_at(&data, pos) {
             pos = range.end;
-            match ::mcap::read::parse_record(op, &data[range]) {
-                Ok(rec) => {
-                    self.record(rec, offset, true);
-                }
-                Err(_) => break,
+            if let Ok(rec) = ::mcap::read::parse_record(op, &data[range]) {
+                self.record(rec, offset, true);
             }
         }
         self.messages - before

@@ -169,6 +169,9 @@ fn fmt_g(v: f64) -> String {
     }
 }
 
+/// Upper bound on the rows of a resampled normalized CSV.
+const MAX_GRID_ROWS: f64 = 1.0e8;
+
 fn report_error(e: &ImportError) -> u8 {
     eprintln!("error: {e}");
     2
@@ -206,9 +209,17 @@ pub fn run_import(args: &ImportArgs) -> anyhow::Result<u8> {
     }
     if let Some(path) = &args.out {
         let grid = match args.rate {
-            Some(r) if r > 0.0 && r.is_finite() => Some(rec.grid(r)),
+            Some(r)
+                if r > 0.0
+                    && r.is_finite()
+                    && rec.span().is_none_or(|(a, b)| (b - a) * r < MAX_GRID_ROWS) =>
+            {
+                Some(rec.grid(r))
+            }
             Some(r) => {
-                eprintln!("error: --rate must be a positive number of Hz, found {r}");
+                eprintln!(
+                    "error: --rate must be a positive number of Hz giving fewer than {MAX_GRID_ROWS} rows, found {r}"
+                );
                 return Ok(2);
             }
             None => None,

@@ -387,9 +387,16 @@ fn source_text(rc: &ResolvedChannel, si: f64) -> String {
     }
     let v = rc.from_si(si);
     match rc.spec.resolution {
-        Some(r) if r > 0.0 => {
+        Some(r) if r > 0.0 && r.is_finite() => {
             let q = (v / r).round() * r;
-            let decimals = (-r.log10()).ceil().max(0.0) as usize;
+            let q = if q == 0.0 { 0.0 } else { q }; // no "-0.00"
+            // the fewest decimals that write every multiple of r exactly
+            let decimals = (0..12)
+                .find(|&d| {
+                    let x = r * 10f64.powi(d);
+                    (x - x.round()).abs() < 1e-9 * x.max(1.0)
+                })
+                .unwrap_or(12) as usize;
             format!("{q:.decimals$}")
         }
         _ => super::recording::format_number(v),

@@ -1,0 +1,160 @@
+//! Import throughput on generated multi-hundred-MB files (issue targets: CSV
+//! ≥ 150 MB/s, ARINC 717 ≥ 100 MB/s, MCAP ≥ 100 MB/s of input, one core).
+//!
+//! The inputs are made from the L410 case: recorded.csv repeated with shifted
+//! times (CSV), the same rows as a multi-chunk zstd MCAP, and an 80 s
+//! synthetic flight exported with the demo layout and tiled (ARINC 717).
+//! Size with `RECON_BENCH_MB` (default 200).
+//!
+//! `cargo bench --bench import` (release), or cheaper on a shared machine:
+//! `cargo bench --bench import --profile test`.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use recon::recording::arinc717::{self, WordFormat};
+use recon::recording::export::{self, McapWriteOptions};
+use recon::recording::{self, RecorderMap, Recording};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn target_bytes() -> usize {
+    std::env::var("RECON_BENCH_MB")
+        .ok()
+        .and_then(|s| s.parse::<usize>().ok())
+        .unwrap_or(200)
+        * 1_000_000
+}
+
+fn map(name: &str) -> RecorderMap {
+    RecorderMap::load(&root().join("recorders").join(name)).expect("map")
+}
+
+fn big_csv(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("cases/l410-approach-crosswind/recorded.csv"))
+        .expect("csv");
+    let mut lines = text.lines();
+    let head = format!(
+        "{}\n{}\n",
+        lines.next().unwrap_or(""),
+        lines.next().unwrap_or("")
+    );
+    let rows: Vec<(f64, &str)> = lines
+        .filter_map(|l| {
+            let (t, rest) = l.split_once(',')?;
+            Some((t.parse().ok()?, rest))
+        })
+        .collect();
+    let mut out = head;
+    let mut k = 0u64;
+    while out.len() < target_bytes() {
+        let offset = k as f64 * 75.125;
+        for (t, rest) in &rows {
+            let _ = writeln!(out, "{:.3},{rest}", t + offset);
+        }
+        k += 1;
+    }
+    let p = dir.join("big.csv");
+    std::fs::write(&p, out).expect("write");
+    p
+}
+
+fn big_mcap(dir: &Path) -> PathBuf {
+    let m = map("l410-fdr.toml");
+    let rec = recording::import(
+        &root().join("cases/l410-approach-crosswind/recorded.csv"),
+        &m,
+    )
+    .expect("import");
+    // ~4 bytes of zstd output per sample: tile in time to the target size
+    let samples: usize = rec.channels.iter().map(|c| c.len()).sum();
+    let copies = (target_bytes() / (samples * 4)).max(1);
+    let mut big = Recording {
+        channels: rec.channels.iter().map(|c| c.clone_meta()).collect(),
+        ..rec.clone()
+    };
+    for k in 0..copies {
+        let off = k as f64 * 75.125;
+        for (b, c) in big.channels.iter_mut().zip(&rec.channels) {
+            b.times.extend(c.times.iter().map(|t| t + off));
+            b.values.extend(&c.values);
+        }
+    }
+    let p = dir.join("big.mcap");
+    let f = std::fs::File::create(&p).expect("create");
+    export::write_mcap_json(
+        &big,
+        &m,
+        std::io::BufWriter::new(f),
+        McapWriteOptions::default(),
+    )
+    .expect("mcap");
+    p
+}
+
+fn big_arinc(dir: &Path) -> (PathBuf, RecorderMap, arinc717::Layout) {
+    let m = map("l410-fdr-717.toml");
+    let layout = arinc717::load_layout(&m).expect("layout");
+    let resolved = m.resolve().expect("resolve");
+    // 80 s (= 20 frames, 5 superframes) of a smooth synthetic flight
+    let mut csv = String::from("time [s]");
+    for rc in &resolved {
+        let _ = write!(csv, ",{} [{}]", rc.name, rc.spec.unit);
+    }
+    csv.push('\n');
+    for i in 0..=319 {
+        let t = f64::from(i) * 0.25;
+        let _ = write!(csv, "{t}");
+        for (k, _) in resolved.iter().enumerate() {
+            let _ = write!(csv, ",{}", 1.0 + 0.5 * (t * 0.1 + k as f64).sin());
+        }
+        csv.push('\n');
+    }
+    let flight = export::read_flight(csv.as_bytes(), Path::new("bench.csv")).expect("flight");
+    let (one, _) =
+        export::export_arinc717(&flight, &m, &layout, WordFormat::Aligned16).expect("export");
+    let mut bytes = Vec::with_capacity(target_bytes() + one.len());
+    while bytes.len() < target_bytes() {
+        bytes.extend_from_slice(&one);
+    }
+    let p = dir.join("big.717");
+    std::fs::write(&p, bytes).expect("write");
+    (p, m, layout)
+}
+
+fn bench(c: &mut Criterion) {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut g = c.benchmark_group("import");
+    g.sample_size(10);
+
+    let csv = big_csv(dir.path());
+    let m = map("l410-fdr.toml");
+    g.throughput(Throughput::Bytes(
+        std::fs::metadata(&csv).map(|x| x.len()).unwrap_or(0),
+    ));
+    g.bench_function("csv", |b| {
+        b.iter(|| recording::import(&csv, &m).expect("csv import"))
+    });
+
+    let mcap = big_mcap(dir.path());
+    g.throughput(Throughput::Bytes(
+        std::fs::metadata(&mcap).map(|x| x.len()).unwrap_or(0),
+    ));
+    g.bench_function("mcap_json_zstd", |b| {
+        b.iter(|| recording::import(&mcap, &m).expect("mcap import"))
+    });
+
+    let (raw, m717, _) = big_arinc(dir.path());
+    g.throughput(Throughput::Bytes(
+        std::fs::metadata(&raw).map(|x| x.len()).unwrap_or(0),
+    ));
+    g.bench_function("arinc717_aligned16", |b| {
+        b.iter(|| recording::import(&raw, &m717).expect("717 import"))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -496,10 +496,11 @@ impl State {
                 }
             };
             pos = range.end;
-            match ::mcap::read::parse_record(op, &records[range]) {
-                Ok(rec) => {
+            match parse(op, &records[range]) {
+                Ok(Some(rec)) => {
                     self.record(rec, offset, true);
                 }
+                Ok(None) => {}
                 Err(e) => self.warnings.push(
                     Position::Byte { offset },
                     format!("damaged record (opcode 0x{op:02x}) at chunk byte {pos}: {e}; skipped"),
@@ -509,7 +510,155 @@ impl State {
     }
 }
 
+const OP_FOOTER: u8 = 0x02;
+const OP_SCHEMA: u8 = 0x03;
+const OP_CHANNEL: u8 = 0x04;
+const OP_MESSAGE: u8 = 0x05;
 const OP_CHUNK: u8 = 0x06;
+const OP_CHUNK_INDEX: u8 = 0x08;
+const OP_DATA_END: u8 = 0x0F;
+
+/// Checks the length prefixes of a record body before `mcap` parses it: its
+/// parser reserves a string's or map's declared length up front, so a
+/// damaged length would allocate up to 4 GiB (found by fuzzing).
+fn lengths_ok(op: u8, body: &[u8]) -> bool {
+    let mut c = Cursor { buf: body, pos: 0 };
+    let string = |c: &mut Cursor<'_>| -> Option<()> {
+        let n = c.u32()? as usize;
+        c.take(n).map(|_| ())
+    };
+    let ok = (|| -> Option<()> {
+        match op {
+            OP_SCHEMA => {
+                c.take(2)?;
+                string(&mut c)?;
+                string(&mut c)?;
+                string(&mut c)?; // data: u32-prefixed bytes
+            }
+            OP_CHANNEL => {
+                c.take(4)?;
+                string(&mut c)?;
+                string(&mut c)?;
+                let n = c.u32()? as usize;
+                let map = c.take(n)?;
+                let mut m = Cursor { buf: map, pos: 0 };
+                while m.pos < map.len() {
+                    string(&mut m)?;
+                    string(&mut m)?;
+                }
+            }
+            OP_MESSAGE => {
+                c.take(22)?;
+            }
+            OP_CHUNK => {
+                c.take(28)?;
+                string(&mut c)?;
+                let n = usize::try_from(c.u64()?).ok()?;
+                c.take(n)?;
+            }
+            OP_CHUNK_INDEX => {
+                c.take(32)?;
+                let n = c.u32()? as usize;
+                if n % 10 != 0 {
+                    return None;
+                }
+                c.take(n)?;
+                c.take(8)?;
+                string(&mut c)?;
+                c.take(16)?;
+            }
+            OP_FOOTER => {
+                c.take(20)?;
+            }
+            OP_DATA_END => {
+                c.take(4)?;
+            }
+            _ => return None,
+        }
+        Some(())
+    })();
+    ok.is_some()
+}
+
+/// Parses the records the importer uses; `Ok(None)` for every other kind
+/// (skipped unparsed), `Err` for a damaged one.
+fn parse(op: u8, body: &[u8]) -> Result<Option<Record<'_>>, String> {
+    if ![
+        OP_SCHEMA,
+        OP_CHANNEL,
+        OP_MESSAGE,
+        OP_CHUNK,
+        OP_CHUNK_INDEX,
+        OP_FOOTER,
+        OP_DATA_END,
+    ]
+    .contains(&op)
+    {
+        return Ok(None);
+    }
+    if !lengths_ok(op, body) {
+        return Err(format!(
+            "a length inside the record (opcode 0x{op:02x}) runs past its {} bytes",
+            body.len()
+        ));
+    }
+    ::mcap::read::parse_record(op, body)
+        .map(Some)
+        .map_err(|e| e.to_string())
+}
+
+type SummaryParts = (
+    Vec<(u16, SchemaRec)>,
+    Vec<::mcap::records::Channel>,
+    Vec<::mcap::records::ChunkIndex>,
+);
+
+/// Reads the summary section through the footer: schemas, channels and
+/// chunk indexes. `Ok(None)` when the file has no summary.
+fn read_summary(buf: &[u8]) -> Result<Option<SummaryParts>, String> {
+    let footer_len = 1 + 8 + 20;
+    if buf.len() < MAGIC.len() * 2 + footer_len || !buf.ends_with(MAGIC) {
+        return Err("the file does not end with a footer and the MCAP magic".into());
+    }
+    let at = buf.len() - MAGIC.len() - footer_len;
+    let (op, body) = record_at(buf, at)?;
+    if op != OP_FOOTER || body.len() != 20 {
+        return Err(format!("expected the footer record at byte {at}"));
+    }
+    let mut c = Cursor {
+        buf: &buf[body],
+        pos: 0,
+    };
+    let start = c.u64().unwrap_or(0);
+    if start == 0 {
+        return Ok(None);
+    }
+    let start = usize::try_from(start)
+        .ok()
+        .filter(|&s| s >= MAGIC.len() && s <= at)
+        .ok_or_else(|| format!("the footer's summary start {start} is outside the file"))?;
+    let (mut schemas, mut channels, mut chunks) = (Vec::new(), Vec::new(), Vec::new());
+    let mut pos = start;
+    while pos < at {
+        let (op, range) = record_at(buf, pos)?;
+        pos = range.end;
+        match parse(op, &buf[range]) {
+            Ok(Some(Record::Schema { header, data })) => schemas.push((
+                header.id,
+                SchemaRec {
+                    name: header.name,
+                    encoding: header.encoding,
+                    data: data.into_owned(),
+                },
+            )),
+            Ok(Some(Record::Channel(ch))) => channels.push(ch),
+            Ok(Some(Record::ChunkIndex(ci))) => chunks.push(ci),
+            Ok(_) => {}
+            Err(e) => return Err(format!("summary record at byte {pos}: {e}")),
+        }
+    }
+    Ok(Some((schemas, channels, chunks)))
+}
 
 /// Largest uncompressed/compressed ratio believed in a chunk header (zstd's
 /// practical maximum for very repetitive data is far below this).
@@ -597,7 +746,7 @@ impl State {
         let mut pos = 0usize;
         while let Ok((op, range)) = record_at(&data, pos) {
             pos = range.end;
-            if let Ok(rec) = ::mcap::read::parse_record(op, &data[range]) {
+            if let Ok(Some(rec)) = parse(op, &data[range]) {
                 self.record(rec, offset, true);
             }
         }
@@ -681,7 +830,7 @@ pub fn import_bytes(buf: &[u8], path: &Path, map: &RecorderMap) -> Result<Record
     };
 
     // indexed read when there is a summary with chunk indexes
-    let summary = match ::mcap::read::Summary::read(buf) {
+    let summary = match read_summary(buf) {
         Ok(s) => s,
         Err(e) => {
             st.warnings.push(
@@ -694,25 +843,18 @@ pub fn import_bytes(buf: &[u8], path: &Path, map: &RecorderMap) -> Result<Record
         }
     };
     let mut indexed = false;
-    if let Some(s) = summary.filter(|s| !s.chunk_indexes.is_empty()) {
+    if let Some((schemas, chans, chunk_indexes)) = summary.filter(|s| !s.2.is_empty()) {
         indexed = true;
-        for (id, sc) in &s.schemas {
-            st.schemas.insert(
-                *id,
-                SchemaRec {
-                    name: sc.name.clone(),
-                    encoding: sc.encoding.clone(),
-                    data: sc.data.to_vec(),
-                },
-            );
+        for (id, sc) in schemas {
+            st.schemas.insert(id, sc);
         }
-        for (id, c) in &s.channels {
+        for c in chans {
             st.chans.insert(
-                *id,
+                c.id,
                 ChanRec {
-                    topic: c.topic.clone(),
-                    schema_id: c.schema.as_ref().map(|s| s.id).unwrap_or(0),
-                    encoding: c.message_encoding.clone(),
+                    topic: c.topic,
+                    schema_id: c.schema_id,
+                    encoding: c.message_encoding,
                     decoder: None,
                 },
             );
@@ -723,7 +865,7 @@ pub fn import_bytes(buf: &[u8], path: &Path, map: &RecorderMap) -> Result<Record
             .filter(|(_, c)| st.by_topic.contains_key(&c.topic))
             .map(|(id, _)| *id)
             .collect();
-        let mut idx = s.chunk_indexes.clone();
+        let mut idx = chunk_indexes;
         idx.sort_by_key(|c| (c.message_start_time, c.chunk_start_offset));
         for ci in &idx {
             if !ci.message_index_offsets.is_empty()
@@ -735,11 +877,9 @@ pub fn import_bytes(buf: &[u8], path: &Path, map: &RecorderMap) -> Result<Record
             let parsed = usize::try_from(offset)
                 .map_err(|e| e.to_string())
                 .and_then(|o| record_at(buf, o))
-                .and_then(|(op, body)| {
-                    ::mcap::read::parse_record(op, &buf[body]).map_err(|e| e.to_string())
-                });
+                .and_then(|(op, body)| parse(op, &buf[body]));
             match parsed {
-                Ok(Record::Chunk { header, data }) => st.chunk(header, &data, offset),
+                Ok(Some(Record::Chunk { header, data })) => st.chunk(header, &data, offset),
                 Ok(_) => st.warnings.push(
                     Position::Byte { offset },
                     "the chunk index points at a record that is not a chunk; skipped",
@@ -789,12 +929,13 @@ pub fn import_bytes(buf: &[u8], path: &Path, map: &RecorderMap) -> Result<Record
                 }
             };
             let next = body.end;
-            match ::mcap::read::parse_record(op, &buf[body]) {
-                Ok(rec) => {
+            match parse(op, &buf[body]) {
+                Ok(Some(rec)) => {
                     if !st.record(rec, offset as u64, false) {
                         break;
                     }
                 }
+                Ok(None) => {}
                 Err(e) => st.warnings.push(
                     Position::Byte {
                         offset: offset as u64,

@@ -4,7 +4,8 @@
 //! The inputs are made from the L410 case: recorded.csv repeated with shifted
 //! times (CSV), the same rows as a multi-chunk zstd MCAP, and an 80 s
 //! synthetic flight exported with the demo layout and tiled (ARINC 717).
-//! Size with `RECON_BENCH_MB` (default 200).
+//! Size with `RECON_BENCH_MB` (default 200); choose formats with
+//! `RECON_BENCH_ONLY=csv,mcap,arinc717` (default all).
 //!
 //! `cargo bench --bench import` (release), or cheaper on a shared machine:
 //! `cargo bench --bench import --profile test`.
@@ -26,6 +27,10 @@ fn target_bytes() -> usize {
         .and_then(|s| s.parse::<usize>().ok())
         .unwrap_or(200)
         * 1_000_000
+}
+
+fn wanted(format: &str) -> bool {
+    std::env::var("RECON_BENCH_ONLY").map_or(true, |v| v.split(',').any(|f| f.trim() == format))
 }
 
 fn map(name: &str) -> RecorderMap {
@@ -128,31 +133,29 @@ fn bench(c: &mut Criterion) {
     let dir = tempfile::tempdir().expect("tempdir");
     let mut g = c.benchmark_group("import");
     g.sample_size(10);
-
-    let csv = big_csv(dir.path());
+    let size = |p: &Path| std::fs::metadata(p).map(|x| x.len()).unwrap_or(0);
     let m = map("l410-fdr.toml");
-    g.throughput(Throughput::Bytes(
-        std::fs::metadata(&csv).map(|x| x.len()).unwrap_or(0),
-    ));
-    g.bench_function("csv", |b| {
-        b.iter(|| recording::import(&csv, &m).expect("csv import"))
-    });
-
-    let mcap = big_mcap(dir.path());
-    g.throughput(Throughput::Bytes(
-        std::fs::metadata(&mcap).map(|x| x.len()).unwrap_or(0),
-    ));
-    g.bench_function("mcap_json_zstd", |b| {
-        b.iter(|| recording::import(&mcap, &m).expect("mcap import"))
-    });
-
-    let (raw, m717, _) = big_arinc(dir.path());
-    g.throughput(Throughput::Bytes(
-        std::fs::metadata(&raw).map(|x| x.len()).unwrap_or(0),
-    ));
-    g.bench_function("arinc717_aligned16", |b| {
-        b.iter(|| recording::import(&raw, &m717).expect("717 import"))
-    });
+    if wanted("csv") {
+        let csv = big_csv(dir.path());
+        g.throughput(Throughput::Bytes(size(&csv)));
+        g.bench_function("csv", |b| {
+            b.iter(|| recording::import(&csv, &m).expect("csv import"))
+        });
+    }
+    if wanted("mcap") {
+        let mcap = big_mcap(dir.path());
+        g.throughput(Throughput::Bytes(size(&mcap)));
+        g.bench_function("mcap_json_zstd", |b| {
+            b.iter(|| recording::import(&mcap, &m).expect("mcap import"))
+        });
+    }
+    if wanted("arinc717") {
+        let (raw, m717, _) = big_arinc(dir.path());
+        g.throughput(Throughput::Bytes(size(&raw)));
+        g.bench_function("arinc717_aligned16", |b| {
+            b.iter(|| recording::import(&raw, &m717).expect("717 import"))
+        });
+    }
     g.finish();
 }
 

@@ -650,10 +650,22 @@ fn find_sync(
     from: usize,
     sub_bits: usize,
 ) -> Option<(usize, usize)> {
+    find_sync_before(r, layout, from, sub_bits, usize::MAX)
+}
+
+/// [`find_sync`] considering only lock positions below `limit` (bits).
+fn find_sync_before(
+    r: &WordReader<'_>,
+    layout: &Layout,
+    from: usize,
+    sub_bits: usize,
+    limit: usize,
+) -> Option<(usize, usize)> {
     let step = r.format.search_step_bits();
     let total = r.total_bits();
+    let last_start = limit.min(total);
     let mut pos = from.div_ceil(step) * step;
-    while pos + 12 <= total {
+    while pos + 12 <= total && pos < last_start {
         if let Some(w) = r.word(pos)
             && let Some(k) = layout.layout.sync_words.iter().position(|&s| s == w)
         {
@@ -735,7 +747,10 @@ pub fn import_bytes(
     let format = match forced {
         Some(f) => f,
         None => {
-            let a = find_sync(
+            // a lock within the first 8 subframes (a wrong format never locks;
+            // searching all of a large file bit by bit would take seconds)
+            let mut limit = 8 * wps * 16;
+            let mut a = find_sync_before(
                 &WordReader {
                     bytes,
                     format: WordFormat::Aligned16,
@@ -743,8 +758,9 @@ pub fn import_bytes(
                 layout,
                 0,
                 wps * 16,
+                limit,
             );
-            let p = find_sync(
+            let mut p = find_sync_before(
                 &WordReader {
                     bytes,
                     format: WordFormat::Packed12,
@@ -752,7 +768,32 @@ pub fn import_bytes(
                 layout,
                 0,
                 wps * 12,
+                limit,
             );
+            if a.is_none() && p.is_none() {
+                // long leading junk: search the whole file
+                limit = usize::MAX;
+                a = find_sync_before(
+                    &WordReader {
+                        bytes,
+                        format: WordFormat::Aligned16,
+                    },
+                    layout,
+                    0,
+                    wps * 16,
+                    limit,
+                );
+                p = find_sync_before(
+                    &WordReader {
+                        bytes,
+                        format: WordFormat::Packed12,
+                    },
+                    layout,
+                    0,
+                    wps * 12,
+                    limit,
+                );
+            }
             match (a, p) {
                 (Some((pa, _)), Some((pp, _))) if pp < pa => WordFormat::Packed12,
                 (Some(_), _) => WordFormat::Aligned16,

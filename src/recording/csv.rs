@@ -95,9 +95,7 @@ struct TimeParser {
 impl TimeParser {
     fn parse(&mut self, cell: &str, sub: Option<&str>) -> Result<f64, String> {
         match self.format {
-            TimeFormat::Seconds => cell
-                .parse::<f64>()
-                .ok()
+            TimeFormat::Seconds => parse_f64(cell)
                 .filter(|t| t.is_finite())
                 .map(|t| t * self.scale)
                 .ok_or_else(|| format!("expected a time in seconds, found '{cell}'")),
@@ -134,6 +132,52 @@ impl TimeParser {
             }
         }
     }
+}
+
+/// Powers of ten exact in an f64.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// Parses a decimal number, bit-identical to `str::parse::<f64>`. Plain
+/// `[+-]digits[.digits]` with a mantissa below 2^53 and at most 22 decimals
+/// (what FDR exports hold) takes Clinger's fast path: `m / 10^k` with both
+/// exact is one correctly rounded division, hence the correctly rounded
+/// value. Anything else (exponents, long mantissas, inf, nan) goes to
+/// `str::parse`.
+pub fn parse_f64(s: &str) -> Option<f64> {
+    let b = s.as_bytes();
+    let (neg, digits) = match b.first() {
+        Some(b'-') => (true, &b[1..]),
+        Some(b'+') => (false, &b[1..]),
+        _ => (false, b),
+    };
+    let mut m: u64 = 0;
+    let mut n_digits = 0usize;
+    let mut decimals: Option<usize> = None;
+    for &c in digits {
+        match c {
+            b'0'..=b'9' => {
+                if n_digits >= 19 {
+                    return s.parse().ok();
+                }
+                m = m * 10 + u64::from(c - b'0');
+                n_digits += 1;
+                if let Some(d) = decimals.as_mut() {
+                    *d += 1;
+                }
+            }
+            b'.' if decimals.is_none() => decimals = Some(0),
+            _ => return s.parse().ok(),
+        }
+    }
+    let k = decimals.unwrap_or(0);
+    if n_digits == 0 || m > (1u64 << 53) || k >= POW10.len() {
+        return s.parse().ok();
+    }
+    let v = m as f64 / POW10[k];
+    Some(if neg { -v } else { v })
 }
 
 fn trim(b: &[u8]) -> &[u8] {
@@ -455,12 +499,9 @@ pub fn import_reader<R: Read>(
             }
             let value = if rc.is_discrete() {
                 rc.state_si(text)
-                    .or_else(|| text.parse::<f64>().ok().map(|v| rc.to_si(v)))
+                    .or_else(|| parse_f64(text).map(|v| rc.to_si(v)))
             } else {
-                text.parse::<f64>()
-                    .ok()
-                    .filter(|v| !v.is_nan())
-                    .map(|v| rc.to_si(v))
+                parse_f64(text).filter(|v| !v.is_nan()).map(|v| rc.to_si(v))
             };
             match value {
                 Some(v) => {
@@ -592,6 +633,54 @@ mod tests {
             vec![0.0, 1.0, 2.0, 3.0]
         );
         assert_eq!(r.warnings.len(), 1);
+    }
+
+    #[test]
+    fn fast_float_path_is_bit_identical_to_std() {
+        for s in [
+            "0",
+            "-0.0",
+            "1860",
+            "0.998",
+            "-0.001",
+            "45.75679",
+            "15.97129",
+            "100.25",
+            "9007199254740993",
+            "123456789012345678901",
+            "1e5",
+            "1.5E-3",
+            ".5",
+            "5.",
+            "-.25",
+            "0.1234567890123456789012",
+            "inf",
+            "NaN",
+            "",
+            "-",
+            ".",
+            "1.2.3",
+            "+7.125",
+            "00012.500",
+        ] {
+            let a = parse_f64(s);
+            let b = s.parse::<f64>().ok();
+            assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "{s}");
+        }
+        // every 3-decimal value of a large range
+        for i in -200_000i64..200_000 {
+            let s = format!(
+                "{}{}.{:03}",
+                if i < 0 { "-" } else { "" },
+                i.abs() / 1000,
+                i.abs() % 1000
+            );
+            assert_eq!(
+                parse_f64(&s).map(f64::to_bits),
+                s.parse::<f64>().ok().map(f64::to_bits),
+                "{s}"
+            );
+        }
     }
 
     #[test]

@@ -233,14 +233,13 @@ fn not_a_recording_is_a_clear_error() {
 fn fuzz_regressions_are_read_without_huge_allocations() {
     // found by `cargo fuzz run fuzz_mcap`: a channel record whose topic length
     // says ~2 GiB made mcap's parser reserve it before reading
-    for f in ["mcap-oom-channel-string.bin"] {
-        let bytes = std::fs::read(common::root().join("tests/fixtures/fuzz").join(f)).unwrap();
-        let mut b = recording::mcap::MAGIC.to_vec();
-        if !bytes.starts_with(recording::mcap::MAGIC) {
-            b.extend(&bytes);
-        } else {
-            b = bytes;
-        }
-        let _ = recording::mcap::import_bytes(&b, Path::new(f), &map());
-    }
+    let f = "mcap-oom-channel-string.bin";
+    let bytes = std::fs::read(common::root().join("tests/fixtures/fuzz").join(f)).unwrap();
+    let b = if bytes.starts_with(recording::mcap::MAGIC) {
+        bytes
+    } else {
+        [recording::mcap::MAGIC, &bytes].concat()
+    };
+    let rec = recording::mcap::import_bytes(&b, Path::new(f), &map()).unwrap();
+    assert!(!rec.warnings.is_empty());
 }

@@ -559,7 +559,7 @@ fn lengths_ok(op: u8, body: &[u8]) -> bool {
             OP_CHUNK_INDEX => {
                 c.take(32)?;
                 let n = c.u32()? as usize;
-                if n % 10 != 0 {
+                if !n.is_multiple_of(10) {
                     return None;
                 }
                 c.take(n)?;

@@ -2,8 +2,8 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use recon::recording::arinc717::{self, Layout};
 use recon::recording::RecorderMap;
+use recon::recording::arinc717::{self, Layout};
 use std::path::Path;
 use std::sync::OnceLock;
 

@@ -160,12 +160,22 @@ pub fn print_summary<W: Write>(out: &mut W, rec: &Recording) -> std::io::Result<
 }
 
 fn fmt_g(v: f64) -> String {
-    if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e6) {
+    if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e7) {
         format!("{v:.4e}")
     } else {
-        let s = format!("{v:.5}");
-        let s = s.trim_end_matches('0').trim_end_matches('.');
-        s.to_string()
+        // seven significant digits (lat/lon keep 1e-5 deg), trailing zeros trimmed
+        let mag = if v == 0.0 {
+            0
+        } else {
+            v.abs().log10().floor() as i32
+        };
+        let decimals = (6 - mag).clamp(0, 9) as usize;
+        let s = format!("{v:.decimals$}");
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
     }
 }
 
@@ -263,4 +273,83 @@ pub fn run_export(args: &ExportArgs) -> anyhow::Result<u8> {
         println!("  warning: {m}");
     }
     Ok(if report.missing.is_empty() { 0 } else { 1 })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::{CommandFactory, Parser, Subcommand};
+
+    /// The way `main` wires the commands.
+    #[derive(Parser)]
+    struct Cli {
+        #[command(subcommand)]
+        command: Command,
+    }
+
+    #[derive(Subcommand)]
+    enum Command {
+        Import(ImportArgs),
+        Export(ExportArgs),
+    }
+
+    #[test]
+    fn args_parse_as_subcommands_with_help() {
+        let cli = Cli::try_parse_from([
+            "recon",
+            "import",
+            "rec.csv",
+            "--recorder",
+            "m.toml",
+            "--out",
+            "n.csv",
+            "--rate",
+            "8",
+        ])
+        .unwrap();
+        let Command::Import(a) = cli.command else {
+            panic!("not import")
+        };
+        assert_eq!(a.file, PathBuf::from("rec.csv"));
+        assert_eq!(a.rate, Some(8.0));
+        let cli = Cli::try_parse_from([
+            "recon",
+            "export",
+            "f.csv",
+            "-r",
+            "m.toml",
+            "-o",
+            "x.717",
+            "--word-format",
+            "packed12",
+        ])
+        .unwrap();
+        let Command::Export(e) = cli.command else {
+            panic!("not export")
+        };
+        assert_eq!(e.word_format, WordFormatArg::Packed12);
+        let mut cmd = Cli::command();
+        let help = cmd
+            .find_subcommand_mut("import")
+            .unwrap()
+            .render_long_help()
+            .to_string();
+        assert!(
+            help.contains("--recorder") && help.contains("Exit code"),
+            "{help}"
+        );
+        assert!(
+            Cli::try_parse_from(["recon", "import", "x.csv"]).is_err(),
+            "--recorder is required"
+        );
+    }
+
+    #[test]
+    fn numbers_in_the_table_keep_seven_digits() {
+        assert_eq!(fmt_g(4445.205_23), "4445.205");
+        assert_eq!(fmt_g(45.741_45), "45.74145");
+        assert_eq!(fmt_g(0.0), "0");
+        assert_eq!(fmt_g(1860.0), "1860");
+        assert_eq!(fmt_g(-0.006), "-0.006");
+    }
 }

@@ -51,6 +51,13 @@ enum Command {
         #[arg(long)]
         rate: Option<f64>,
     },
+    /// Read a flight recording (FDR CSV export, MCAP log, ARINC 717 raw frames) through a recorder map.
+    ///
+    /// Prints a summary table (channel, unit, rate, samples, span, gaps, min/max) and the
+    /// warnings about damaged parts; with --out, writes a normalized CSV other tools open.
+    Import(recon::recording::cli::ImportArgs),
+    /// Encode a simulated flight (flight.csv from `recon simulate`) as a recording.
+    Export(recon::recording::cli::ExportArgs),
     /// Validate case and aircraft files without running them.
     ///
     /// Each file is loaded and checked (units, ranges, tables, physical validity);
@@ -82,6 +89,8 @@ fn run(cli: Cli) -> anyhow::Result<u8> {
             rate,
         } => simulate_cmd(&case, out, duration, rate),
         Command::Check { files } => check_cmd(&files),
+        Command::Import(args) => recon::recording::cli::run_import(&args),
+        Command::Export(args) => recon::recording::cli::run_export(&args),
     }
 }
 

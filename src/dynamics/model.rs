@@ -145,7 +145,12 @@ pub struct Tuning {
 
 impl Default for Tuning {
     fn default() -> Self {
-        Tuning { delta_cl: 0.0, delta_cd: 0.0, delta_cm: 0.0, thrust_factor: [1.0; MAX_ENGINES] }
+        Tuning {
+            delta_cl: 0.0,
+            delta_cd: 0.0,
+            delta_cm: 0.0,
+            thrust_factor: [1.0; MAX_ENGINES],
+        }
     }
 }
 

@@ -135,3 +135,77 @@ fn s4_level_flight_then_climb() {
     // E10 (high speed) belongs to the descent branch.
     assert!(s.event_times.iter().any(|(e, t)| e == "E10" && t.is_none()));
 }
+
+#[test]
+fn s5_approach_and_go_around_in_wind_shear() {
+    let (f, s, _) = fly("cases/seed-000/s5-approach-go-around-windshear/case.toml");
+    let (e11, e12, e7) = (at(&s, "E11"), at(&s, "E12"), at(&s, "E7"));
+    let (e8, e13, end) = (at(&s, "E8"), at(&s, "E13"), at(&s, "E99"));
+    assert!(
+        e11 < e12 && e12 < e7 && e7 < e8 && e8 <= e13 && e13 < end,
+        "{:?}",
+        s.event_times
+    );
+    // From 150 m at the O10 descent rate of 3.5 m/s, 30 m is reached after 120/3.5 = 34 s;
+    // W2's downdraft and the loop's overshoots shift it by a few seconds (flown: 32.8 s).
+    assert!((28.0..40.0).contains(&e11), "E11 at {e11}");
+    // Power from ~40 % to 100 % at 25 %/s and the pitch-up stop the 3.5 m/s descent within
+    // 2-10 s (flown: 4.8 s).
+    assert!((2.0..10.0).contains(&(e12 - e11)), "E11->E12 {}", e12 - e11);
+    // The minimum height after the decision stays above the runway (flown: 21 m, about
+    // 9 m lost in the shear's tailwind and downdraft); the IAS never falls below
+    // 150 km/h (flaps-18 stall 135 km/h; flown: 163 km/h).
+    let (h0, _) = range(&f, Var::RadioAlt, e11, end);
+    assert!(h0 > 10.0, "min height {h0} m after E11");
+    let (v0, _) = range(&f, Var::Ias, e11, end);
+    assert!(v0 > 150.0 * KMH, "min ias {} km/h", v0 / KMH);
+    // 120 m climbed from the bottom of the go-around at 5 deg and ~170 km/h (~4 m/s)
+    // within 15-40 s of E12 (flown: 22 s); safe altitude within 30 s of flaps up.
+    assert!((15.0..40.0).contains(&(e7 - e12)), "E12->E7 {}", e7 - e12);
+    assert!(e13 - e8 < 30.0, "E8->E13 {}", e13 - e8);
+    // Wings level and heading held (no lateral wind in W2).
+    let (p0, p1) = range(&f, Var::Phi, 0.0, end);
+    assert!(p0 > -2.0 * DEG && p1 < 2.0 * DEG);
+}
+
+#[test]
+fn s7_landing_and_ground_roll() {
+    let (f, s, _) = fly("cases/seed-000/s7-landing/case.toml");
+    let (e21, e22, e23) = (at(&s, "E21"), at(&s, "E22"), at(&s, "E23"));
+    let (e24, e25, e26, e27) = (at(&s, "E24"), at(&s, "E25"), at(&s, "E26"), at(&s, "E27"));
+    // Seed 000 S7: flare, pull (nz >= 1.15), small descent rate, touchdown, +5 s,
+    // 100 km/h, 30 km/h.
+    assert!(
+        e21 < e22 && e22 < e23 && e23 < e24 && e24 < e26 && e26 < e27,
+        "{:?}",
+        s.event_times
+    );
+    assert!((e25 - e24 - 5.0).abs() < 0.05, "E25 - E24 = {}", e25 - e24);
+    // From 100 m at 3.5 m/s the flare height 9 m comes after 91/3.5 = 26 s (flown 25.2 s).
+    assert!((24.0..28.0).contains(&e21), "E21 at {e21}");
+    // Flare to touchdown: 9 m at a mean 1.5-3 m/s of sink, 3-12 s (flown: 7.7 s).
+    assert!((3.0..12.0).contains(&(e24 - e21)), "flare {}", e24 - e21);
+    // Touchdown below the approach speed (idle from 9 m) and above the flaps-42 stall
+    // (125 km/h), at a sink rate under 2 m/s (flown: 145 km/h, 1.0 m/s).
+    let (v_td, w_td) = (
+        value_at(&f, Var::Ias, e24),
+        value_at(&f, Var::VerticalSpeed, e24 - 0.1),
+    );
+    assert!(
+        (125.0 * KMH..165.0 * KMH).contains(&v_td),
+        "touchdown {} km/h",
+        v_td / KMH
+    );
+    assert!(w_td > -2.0, "touchdown sink {w_td} m/s");
+    // Stopping distance, touchdown to 30 km/h: 5 s of roll at ~140 km/h with spoilers only
+    // (~190 m), then from ~37 m/s to 8 m/s at 2.5-5 m/s^2 (brakes at mu = 1 and reverse):
+    // 130-260 m; with the margins 250-600 m (flown: 416 m).
+    let roll = value_at(&f, Var::RunwayX, e27) - value_at(&f, Var::RunwayX, e24);
+    assert!((250.0..600.0).contains(&roll), "roll {roll} m");
+    // On the centreline (no wind), and the ground spoilers and brakes were used.
+    let (y0, y1) = range(&f, Var::RunwayY, e24, e27);
+    assert!(y0 > -5.0 && y1 < 5.0, "runway_y {y0}..{y1}");
+    let (_, sp) = range(&f, Var::Spoiler, e24, e27);
+    let (_, br) = range(&f, Var::BrakeLeft, e25, e27);
+    assert!(sp > 45.0 * DEG && br > 0.9, "spoiler {sp}, brake {br}");
+}

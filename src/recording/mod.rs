@@ -31,7 +31,8 @@ pub mod ros2msg;
 
 pub use channel_map::{RecorderMap, ResolvedChannel};
 pub use recording::{
-    Channel, ChannelSummary, Format, Gap, Interpolation, Position, Recording, Warning, Warnings,
+    Channel, ChannelSummary, Format, Gap, HistoryTable, Interpolation, Position, Recording,
+    Warning, Warnings,
 };
 
 use std::path::{Path, PathBuf};

@@ -384,6 +384,43 @@ impl Channel {
     }
 }
 
+/// A channel's samples as the table of an H-type (time-history) process
+/// (seed 001, frames (17)–(18)): the variable's name, the display unit, and
+/// the values in that unit — what a scenario's time-history definition holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HistoryTable {
+    /// The variable's vocabulary name, or the channel's name if it has none.
+    pub variable: String,
+    /// Display unit symbol of `values`.
+    pub unit: String,
+    /// Sample times, s: from `t0` of the window (so 0 at the window start).
+    pub time_s: Vec<f64>,
+    pub values: Vec<f64>,
+}
+
+impl Channel {
+    /// The valid samples with `t0 <= t <= t1` as an H-process table, times from `t0`.
+    pub fn history(&self, t0: f64, t1: f64) -> HistoryTable {
+        let w = self.window(t0, t1);
+        let (time_s, values) = w
+            .times
+            .iter()
+            .zip(&w.values)
+            .filter(|(_, v)| v.is_finite())
+            .map(|(&t, &v)| (t - t0, self.display(v)))
+            .unzip();
+        HistoryTable {
+            variable: self
+                .var
+                .map(|v| v.name().to_string())
+                .unwrap_or_else(|| self.name.clone()),
+            unit: self.unit.symbol.to_string(),
+            time_s,
+            values,
+        }
+    }
+}
+
 /// Interpolates angles (rad) along the shorter arc; the result is wrapped
 /// into [0, 2π) when both ends are in that range, else into (-π, π].
 pub fn interpolate_angle(a: f64, b: f64, f: f64) -> f64 {
@@ -651,6 +688,18 @@ mod tests {
         );
         assert_eq!(c.value_at(5.5), None);
         assert_eq!(c.valid_samples(), 5);
+    }
+
+    #[test]
+    fn history_table_is_in_display_units_from_the_window_start() {
+        let mut c = Channel::new("cas", "CAS", Some(Var::Cas), unit("kt").unwrap());
+        c.times = vec![0.0, 1.0, 2.0, 3.0];
+        c.values = vec![50.0, 51.0, f64::NAN, 52.0];
+        let h = c.history(1.0, 3.0);
+        assert_eq!(h.variable, "cas");
+        assert_eq!(h.unit, "kt");
+        assert_eq!(h.time_s, vec![0.0, 2.0]);
+        assert!((h.values[0] - 51.0 * 3600.0 / 1852.0).abs() < 1e-9);
     }
 
     #[test]

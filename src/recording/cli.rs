@@ -346,7 +346,7 @@ mod tests {
 
     #[test]
     fn numbers_in_the_table_keep_seven_digits() {
-        assert_eq!(fmt_g(4445.205_23), "4445.205");
+        assert_eq!(fmt_g(4_445.205_23), "4445.205");
         assert_eq!(fmt_g(45.741_45), "45.74145");
         assert_eq!(fmt_g(0.0), "0");
         assert_eq!(fmt_g(1860.0), "1860");

@@ -5,7 +5,8 @@
 //! sync bits, inserted garbage, bit slips, truncation) must report the damage
 //! at its frame/subframe/byte and read the rest.
 
-mod common;
+mod recording_common;
+use recording_common as common;
 
 use recon::recording::arinc717::{self, Layout, WordFormat};
 use recon::recording::export::{self, Flight};

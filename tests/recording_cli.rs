@@ -3,7 +3,8 @@
 //! and the whole chain import(CSV) → normalized CSV → export(ARINC 717) →
 //! import, checked against the recorded values within the layout's resolution.
 
-mod common;
+mod recording_common;
+use recording_common as common;
 
 use recon::recording::cli::{
     ExportArgs, FormatArg, ImportArgs, WordFormatArg, run_export, run_import,

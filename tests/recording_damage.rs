@@ -2,7 +2,8 @@
 //! the damage at its position. References: the intact files of the L410 case
 //! (whatever a damaged file yields must equal the intact file's samples).
 
-mod common;
+mod recording_common;
+use recording_common as common;
 
 use recon::recording::{self, Channel, Position, RecorderMap, Recording, export};
 use std::path::Path;

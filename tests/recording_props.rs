@@ -2,7 +2,8 @@
 //! reported rather than fatal, and the encoders invert exactly (CSV) or within
 //! half a count (ARINC 717) on arbitrary values.
 
-mod common;
+mod recording_common;
+use recording_common as common;
 
 use proptest::prelude::*;
 use recon::recording::arinc717::{self, WordFormat};

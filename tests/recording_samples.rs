@@ -3,7 +3,8 @@
 //! flight it was made from; regenerating them gives the same bytes
 //! (determinism). `cargo test --test recording_samples -- --ignored` rewrites them.
 
-mod common;
+mod recording_common;
+use recording_common as common;
 
 use recon::recording::arinc717::{self, WordFormat};
 use recon::recording::export::{self, Flight, McapWriteOptions};

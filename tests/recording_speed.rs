@@ -3,7 +3,8 @@
 //! of input per CPU second (user + system, from /proc/self/stat) and wall.
 //! Not a pass/fail test: the targets are recorded in recorders/README.md.
 
-mod common;
+mod recording_common;
+use recording_common as common;
 
 use recon::recording::arinc717::{self, WordFormat};
 use recon::recording::export::{self, McapWriteOptions};

@@ -1,4 +1,4 @@
-//! Shared helpers of the recording tests: the L410 truth (JSBSim, 40 Hz)
+//! Shared helpers of the recording tests (tests/recording_*.rs): the L410 truth (JSBSim, 40 Hz)
 //! written as the flight CSV `recon simulate` writes (vocabulary names,
 //! display units), to feed the exporters.
 #![allow(dead_code)]

@@ -14,6 +14,7 @@
 pub mod aircraft;
 pub mod dynamics;
 pub mod files;
+pub mod fit;
 pub mod pilot;
 pub mod recording;
 pub mod safety;

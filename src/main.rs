@@ -58,6 +58,20 @@ enum Command {
     Import(recon::recording::cli::ImportArgs),
     /// Encode a simulated flight (flight.csv from `recon simulate`) as a recording.
     Export(recon::recording::cli::ExportArgs),
+    /// Reconstruct a flight: identify the wind and tune the model so that simulated traces match the recording.
+    ///
+    /// The case's [recording] names the file, recorder map and window; [fit] names the recorded
+    /// controls that drive the model, the compared channels with their accuracy σ, the wind
+    /// nodes and the tuning parameters with bounds. Writes <out>/fit.json (cost history,
+    /// termination, RMS per channel before and after, identified values with ±1σ, correlation),
+    /// traces.csv (recorded and simulated) and s0.toml (the reconstructed scenario).
+    Fit {
+        /// The case file with [recording] and [fit] sections
+        case: PathBuf,
+        /// Output folder (default: reports/<case name>/)
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Validate case and aircraft files without running them.
     ///
     /// Each file is loaded and checked (units, ranges, tables, physical validity);
@@ -89,6 +103,7 @@ fn run(cli: Cli) -> anyhow::Result<u8> {
             rate,
         } => simulate_cmd(&case, out, duration, rate),
         Command::Check { files } => check_cmd(&files),
+        Command::Fit { case, out } => fit_cmd(&case, out),
         Command::Import(args) => recon::recording::cli::run_import(&args),
         Command::Export(args) => recon::recording::cli::run_export(&args),
     }
@@ -150,6 +165,45 @@ fn simulate_cmd(
             Ok(EXIT_PROBLEM)
         }
     }
+}
+
+fn fit_cmd(path: &Path, out: Option<PathBuf>) -> anyhow::Result<u8> {
+    let case = Case::load(path)?;
+    let outcome = recon::fit::run(path, &case)?;
+    let dir = out.unwrap_or_else(|| PathBuf::from("reports").join(&case.name));
+    let s0 = recon::fit::write(&dir, path, &outcome)
+        .with_context(|| format!("writing {}", dir.display()))?;
+    let r = &outcome.report;
+    println!(
+        "{}: {} unknowns, {} residuals, {} iterations ({}), {:.1} s",
+        case.name, r.parameters, r.residuals, r.iterations, r.termination, r.wall_time_s
+    );
+    println!(
+        "  {:<18} {:>8} {:>12} {:>12}",
+        "channel", "sigma", "rms before", "rms after"
+    );
+    for c in &r.channels {
+        println!(
+            "  {:<18} {:>8.3} {:>12.3} {:>12.3}  {}",
+            c.channel, c.sigma, c.rms_before, c.rms_after, c.unit
+        );
+    }
+    for t in &r.tuning {
+        println!("  {} = {:.5} ± {:.5} {}", t.name, t.value, t.sigma, t.unit);
+    }
+    for d in &r.diagnostics {
+        println!("  note: {d}");
+    }
+    println!(
+        "-> {} (fit.json, traces.csv, {})",
+        dir.display(),
+        s0.display()
+    );
+    Ok(if r.diagnostics.iter().any(|d| d.contains("diverged")) {
+        EXIT_PROBLEM
+    } else {
+        0
+    })
 }
 
 fn check_cmd(files: &[PathBuf]) -> anyhow::Result<u8> {

@@ -135,6 +135,13 @@ impl<'m> Simulation<'m> {
         }
     }
 
+    /// Continues a run from a saved point: its time and step count.
+    pub fn resume_at(&mut self, time_s: f64, steps: u64) {
+        self.start_s = time_s - steps as f64 * self.dt_s;
+        self.steps = steps;
+        self.time_s = time_s;
+    }
+
     /// Number of steps taken.
     pub fn steps(&self) -> u64 {
         self.steps

@@ -140,6 +140,9 @@ pub struct Tuning {
     pub delta_cl: f64,
     pub delta_cd: f64,
     pub delta_cm: f64,
+    /// Rolling- and yawing-moment increments (e.g. propeller torque and slipstream the data show).
+    pub delta_c_roll: f64,
+    pub delta_c_yaw: f64,
     pub thrust_factor: [f64; MAX_ENGINES],
 }
 
@@ -149,6 +152,8 @@ impl Default for Tuning {
             delta_cl: 0.0,
             delta_cd: 0.0,
             delta_cm: 0.0,
+            delta_c_roll: 0.0,
+            delta_c_yaw: 0.0,
             thrust_factor: [1.0; MAX_ENGINES],
         }
     }
@@ -467,7 +472,11 @@ impl Model {
 
         // rotational dynamics
         let [cr, cm, cn] = aero.moments(&inp);
-        let cm = cm + tune.delta_cm;
+        let (cr, cm, cn) = (
+            cr + tune.delta_c_roll,
+            cm + tune.delta_cm,
+            cn + tune.delta_c_yaw,
+        );
         let m_aero_arp = Vector3::new(cr * b, cm * c, cn * b) * (qbar * s);
         let m_aero = m_aero_arp + self.arp_body.cross(&f_aero);
         let moment = m_aero + m_thrust + m_gear;

@@ -43,6 +43,38 @@ pub struct CaseDef {
     pub processes: Vec<super::process::ProcessDef>,
     #[serde(default)]
     pub output: OutputDef,
+    /// The recording a reconstruction fits (read by `recon fit`).
+    #[serde(default)]
+    pub recording: Option<toml::Value>,
+    /// The reconstruction's unknowns and channels (read by `recon fit`).
+    #[serde(default)]
+    pub fit: Option<toml::Value>,
+    /// Model corrections (written by `recon fit` into the reconstructed scenario S0).
+    #[serde(default)]
+    pub tuning: Option<TuningDef>,
+}
+
+/// `[tuning]`: coefficient increments, thrust factor and sensor biases (biases only
+/// matter to the fit's comparison; they do not change the flight).
+#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TuningDef {
+    #[serde(default)]
+    pub delta_cl: f64,
+    #[serde(default)]
+    pub delta_cd: f64,
+    #[serde(default)]
+    pub delta_cm: f64,
+    #[serde(default)]
+    pub delta_c_roll: f64,
+    #[serde(default)]
+    pub delta_c_yaw: f64,
+    #[serde(default)]
+    pub thrust_factor: Option<f64>,
+    #[serde(default)]
+    pub alpha_bias: f64,
+    #[serde(default)]
+    pub altitude_bias: f64,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -294,6 +326,8 @@ pub struct Case {
     pub failures: Vec<(usize, f64)>,
     /// Events and processes (empty for a schedule-only case).
     pub scenario: super::graph::Scenario,
+    /// Model corrections.
+    pub tuning: crate::dynamics::model::Tuning,
     pub duration_s: f64,
     pub dt_s: f64,
     pub output_rate_hz: f64,
@@ -580,6 +614,17 @@ impl Case {
             schedule,
             failures,
             scenario,
+            tuning: {
+                let t = def.tuning.unwrap_or_default();
+                crate::dynamics::model::Tuning {
+                    delta_cl: t.delta_cl,
+                    delta_cd: t.delta_cd,
+                    delta_cm: t.delta_cm,
+                    delta_c_roll: t.delta_c_roll,
+                    delta_c_yaw: t.delta_c_yaw,
+                    thrust_factor: [t.thrust_factor.unwrap_or(1.0); crate::aircraft::MAX_ENGINES],
+                }
+            },
             duration_s: o.duration_s,
             dt_s: o.dt_s,
             output_rate_hz: o.rate_hz,

@@ -1,0 +1,131 @@
+//! The kinematic wind estimate from the record alone (the wind triangle):
+//! W = V_ground − V_air, with the ground velocity from ground speed and
+//! track (horizontal) and from the derivative of pressure altitude
+//! (vertical), and the air velocity from TAS (CAS and pressure altitude
+//! through the case atmosphere), angle of attack (sideslip taken as zero) and
+//! the attitude. Smoothing: every input is read through its channel's
+//! interpolation and averaged over a centred window of `smooth_s` seconds
+//! (boxcar, 11 points); the vertical ground speed is the centred difference of
+//! pressure altitude over the same window.
+//!
+//! Without ground speed and track (a legacy record) the horizontal wind is
+//! not observable this way and comes out as zero; the inverse dynamics then
+//! have to find it.
+
+use crate::dynamics::atmosphere::{self, Atmosphere};
+use crate::dynamics::model::{ned_from_body, quat_from_euler};
+use crate::recording::Recording;
+use crate::vars::Var;
+use nalgebra::Vector3;
+
+/// The estimate at a set of times: NED wind, m/s (NaN where not observable).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct KinematicWind {
+    pub times_s: Vec<f64>,
+    pub north: Vec<f64>,
+    pub east: Vec<f64>,
+    pub down: Vec<f64>,
+    /// Whether the horizontal components could be estimated (ground speed and track recorded).
+    pub horizontal: bool,
+    pub method: String,
+}
+
+fn smoothed(rec: &Recording, var: Var, t: f64, half_s: f64) -> Option<f64> {
+    let ch = rec.by_var(var)?;
+    let n = 11;
+    let mut sum = 0.0;
+    let mut count = 0.0;
+    let angle = matches!(var, Var::Psi | Var::Track);
+    let reference = ch.value_at(t)?;
+    for k in 0..n {
+        let tt = t - half_s + 2.0 * half_s * k as f64 / (n - 1) as f64;
+        if let Some(v) = ch.value_at(tt) {
+            let v = if angle {
+                reference + crate::pilot::wrap_angle(v - reference)
+            } else {
+                v
+            };
+            sum += v;
+            count += 1.0;
+        }
+    }
+    (count > 0.0).then(|| sum / count)
+}
+
+/// The wind triangle at `times` (recording time base).
+pub fn estimate(
+    rec: &Recording,
+    atmosphere: &Atmosphere,
+    times: &[f64],
+    smooth_s: f64,
+) -> KinematicWind {
+    let half = 0.5 * smooth_s;
+    let horizontal = rec.by_var(Var::GroundSpeed).is_some() && rec.by_var(Var::Track).is_some();
+    let mut out = KinematicWind {
+        times_s: times.to_vec(),
+        north: Vec::new(),
+        east: Vec::new(),
+        down: Vec::new(),
+        horizontal,
+        method: format!(
+            "wind triangle: ground velocity (ground speed, track; d/dt of pressure altitude) minus air velocity \
+             (TAS from CAS, alpha, sideslip zero, attitude); inputs averaged over {smooth_s} s (boxcar)"
+        ),
+    };
+    for &t in times {
+        let get = |v: Var| smoothed(rec, v, t, half);
+        let (Some(cas), Some(hp), Some(theta), Some(phi), Some(psi)) = (
+            get(Var::Cas),
+            get(Var::PressureAlt),
+            get(Var::Theta),
+            get(Var::Phi),
+            get(Var::Psi),
+        ) else {
+            out.north.push(f64::NAN);
+            out.east.push(f64::NAN);
+            out.down.push(f64::NAN);
+            continue;
+        };
+        let alpha = get(Var::Alpha).unwrap_or(0.0);
+        let p = atmosphere::pressure_at_pressure_altitude(hp);
+        let h = geometric_altitude(atmosphere, p);
+        let air = atmosphere.at(h);
+        let tas = atmosphere::tas_from_cas(cas, &air);
+        let r = ned_from_body(&quat_from_euler(phi, theta, psi));
+        let v_air = r * (Vector3::new(alpha.cos(), 0.0, alpha.sin()) * tas);
+        let hdot = match (
+            rec.by_var(Var::PressureAlt)
+                .and_then(|c| c.value_at(t + half)),
+            rec.by_var(Var::PressureAlt)
+                .and_then(|c| c.value_at(t - half)),
+        ) {
+            (Some(a), Some(b)) if smooth_s > 0.0 => (a - b) / smooth_s,
+            _ => f64::NAN,
+        };
+        out.down.push(-hdot - v_air.z);
+        if horizontal {
+            let gs = get(Var::GroundSpeed).unwrap_or(f64::NAN);
+            let trk = get(Var::Track).unwrap_or(f64::NAN);
+            out.north.push(gs * trk.cos() - v_air.x);
+            out.east.push(gs * trk.sin() - v_air.y);
+        } else {
+            out.north.push(f64::NAN);
+            out.east.push(f64::NAN);
+        }
+    }
+    out
+}
+
+/// Geometric height at which the case atmosphere has pressure `p` (bisection).
+pub fn geometric_altitude(atmosphere: &Atmosphere, p: f64) -> f64 {
+    let (mut lo, mut hi) = (-2000.0, 25_000.0);
+    for _ in 0..80 {
+        let mid = 0.5 * (lo + hi);
+        if atmosphere.at(mid).pressure_pa > p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}

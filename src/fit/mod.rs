@@ -1,0 +1,1111 @@
+//! Reconstruction (seed 001, analysis steps 3–8): `recon fit case.toml`
+//! identifies the unknown wind (a W process of piecewise-linear nodes in time)
+//! and tunes the model (coefficient increments, thrust factor, sensor biases)
+//! so that the simulated traces match the recorded ones.
+//!
+//! The recorded controls drive the model (H processes of the recorded
+//! elevator, ailerons, rudder, power levers, flaps, gear); the compared
+//! channels give the residuals (recorded − simulated at the recorded sample
+//! times, each divided by its channel's accuracy σ); wind smoothness (node to
+//! node differences / σ_smooth) and weak priors on the tuning parameters
+//! regularise the problem. The inverse problem is solved with argmin by a
+//! bounded Levenberg–Marquardt step ([`lm`]) on a finite-difference Jacobian
+//! whose columns run in parallel (rayon). Causality is exploited: a wind node
+//! cannot change the flight before the node preceding it, so its column is
+//! simulated from a checkpoint of the nominal run there.
+
+pub mod kinematic;
+pub mod lm;
+
+use crate::aircraft::Table;
+use crate::dynamics::Simulation;
+use crate::dynamics::atmosphere;
+use crate::dynamics::model::{
+    Controls, Model, Outputs, StateVec, Tuning, ned_from_body, quat_from_euler, state_from,
+    steady_spool,
+};
+use crate::dynamics::wind::{ProfileArgument, WindComponent};
+use crate::files::FileError;
+use crate::recording::{RecorderMap, Recording};
+use crate::scenario::Case;
+use crate::scenario::schedule::ControlId;
+use crate::units::{self, Dimension};
+use crate::vars::Var;
+use argmin::core::{Error as ArgminError, Executor, Jacobian, Operator, State};
+use nalgebra::{DMatrix, DVector, Vector3};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// `[recording]` of a case file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordingDef {
+    /// The recording, relative to the case file.
+    pub file: String,
+    /// The recorder map, relative to the case file.
+    pub recorder: String,
+    /// The window [t0, t1] in the recording's time base; case time 0 is t0.
+    pub window_s: [f64; 2],
+}
+
+/// A compared channel and its accuracy.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CompareDef {
+    pub channel: Var,
+    /// σ with unit ("2 ft", "1 kt").
+    pub sigma: String,
+}
+
+/// The wind unknowns.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WindDef {
+    /// Which NED components are unknown ("north", "east", "down").
+    pub axes: Vec<String>,
+    pub node_spacing_s: f64,
+    /// σ of the node-to-node change ("1 m/s"): the smoothness regularisation.
+    #[serde(default = "default_smooth")]
+    pub smoothness: String,
+    /// First guess: "kinematic" (the wind triangle where observable) or "zero".
+    #[serde(default = "default_guess")]
+    pub initial: String,
+}
+
+fn default_smooth() -> String {
+    "2 m/s".into()
+}
+fn default_guess() -> String {
+    "kinematic".into()
+}
+
+/// A tuning parameter.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TuneDef {
+    /// delta_cl, delta_cd, delta_cm, delta_c_roll, delta_c_yaw, thrust_factor, alpha_bias (deg), altitude_bias (ft).
+    pub parameter: String,
+    pub bounds: [f64; 2],
+    #[serde(default)]
+    pub initial: Option<f64>,
+}
+
+/// `[fit]` of a case file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FitDef {
+    /// Recorded controls that drive the model (elevator, aileron, rudder, throttle_1, throttle_2, flap, gear).
+    pub drive: Vec<String>,
+    pub compare: Vec<CompareDef>,
+    pub wind: WindDef,
+    #[serde(default)]
+    pub tune: Vec<TuneDef>,
+    #[serde(default = "default_iters")]
+    pub max_iterations: u64,
+    /// Integration step of the fit's simulations, s.
+    #[serde(default = "default_dt")]
+    pub dt_s: f64,
+}
+
+fn default_iters() -> u64 {
+    12
+}
+fn default_dt() -> f64 {
+    0.02
+}
+
+/// The case sections the fit reads.
+#[derive(Debug, Clone, Deserialize)]
+struct FitCaseFile {
+    recording: Option<RecordingDef>,
+    fit: Option<FitDef>,
+}
+
+/// A tuning parameter, validated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TuneParam {
+    DeltaCl,
+    DeltaCd,
+    DeltaCm,
+    DeltaCRoll,
+    DeltaCYaw,
+    ThrustFactor,
+    AlphaBias,
+    AltitudeBias,
+}
+
+impl TuneParam {
+    fn parse(s: &str) -> Option<(TuneParam, f64)> {
+        Some(match s {
+            "delta_cl" => (TuneParam::DeltaCl, 1.0),
+            "delta_cd" => (TuneParam::DeltaCd, 1.0),
+            "delta_cm" => (TuneParam::DeltaCm, 1.0),
+            "delta_c_roll" => (TuneParam::DeltaCRoll, 1.0),
+            "delta_c_yaw" => (TuneParam::DeltaCYaw, 1.0),
+            "thrust_factor" => (TuneParam::ThrustFactor, 1.0),
+            "alpha_bias" => (TuneParam::AlphaBias, std::f64::consts::PI / 180.0),
+            "altitude_bias" => (TuneParam::AltitudeBias, 0.3048),
+            _ => return None,
+        })
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            TuneParam::DeltaCl => "delta_cl",
+            TuneParam::DeltaCd => "delta_cd",
+            TuneParam::DeltaCm => "delta_cm",
+            TuneParam::DeltaCRoll => "delta_c_roll",
+            TuneParam::DeltaCYaw => "delta_c_yaw",
+            TuneParam::ThrustFactor => "thrust_factor",
+            TuneParam::AlphaBias => "alpha_bias",
+            TuneParam::AltitudeBias => "altitude_bias",
+        }
+    }
+    /// Display unit of the parameter and its SI scale.
+    pub fn unit(self) -> (&'static str, f64) {
+        match self {
+            TuneParam::AlphaBias => ("deg", std::f64::consts::PI / 180.0),
+            TuneParam::AltitudeBias => ("ft", 0.3048),
+            _ => ("1", 1.0),
+        }
+    }
+}
+
+/// One compared channel's samples in the window (case time), SI.
+#[derive(Debug, Clone)]
+pub struct Reference {
+    pub var: Var,
+    pub sigma: f64,
+    pub times: Vec<f64>,
+    pub values: Vec<f64>,
+}
+
+/// The inverse problem.
+pub struct Reconstruction {
+    pub base: Model,
+    pub dt_s: f64,
+    pub duration_s: f64,
+    /// Driving control histories: control, times (case time), SI values.
+    pub drive: Vec<(ControlId, Vec<f64>, Vec<f64>)>,
+    pub references: Vec<Reference>,
+    /// Wind node times and which NED axes are unknown.
+    pub node_times: Vec<f64>,
+    pub axes: Vec<usize>,
+    pub smooth_sigma: f64,
+    pub tune: Vec<(TuneParam, f64, f64)>,
+    /// Initial state inputs from the record at t0.
+    pub initial: InitialRecord,
+    /// Initial controls (the configuration before driving).
+    pub controls0: Controls,
+}
+
+/// What the record says at the window start.
+#[derive(Debug, Clone, Copy)]
+pub struct InitialRecord {
+    pub altitude_m: f64,
+    pub tas_m_s: f64,
+    pub alpha_rad: f64,
+    pub theta_rad: f64,
+    pub phi_rad: f64,
+    pub psi_rad: f64,
+}
+
+/// A simulation of the window with residuals and checkpoints.
+struct Run {
+    residuals: DVector<f64>,
+    /// (time, state, controls, steps) at each node time.
+    checkpoints: Vec<(f64, StateVec, Controls, u64)>,
+    /// Simulated values at every reference sample (SI), and the divergence if any.
+    simulated: Vec<Vec<f64>>,
+    diverged: Option<String>,
+}
+
+impl Reconstruction {
+    pub fn n_wind(&self) -> usize {
+        self.node_times.len() * self.axes.len()
+    }
+
+    pub fn n_params(&self) -> usize {
+        self.n_wind() + self.tune.len()
+    }
+
+    fn model_for(&self, p: &DVector<f64>) -> Model {
+        let mut m = self.base.clone();
+        let n = self.node_times.len();
+        let mut comps = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        for (a, &axis) in self.axes.iter().enumerate() {
+            for k in 0..n {
+                comps[axis][k] = p[a * n + k];
+            }
+        }
+        let table = |v: &Vec<f64>| Table::new_1d(self.node_times.clone(), v.clone());
+        if let (Ok(north), Ok(east), Ok(down)) =
+            (table(&comps[0]), table(&comps[1]), table(&comps[2]))
+        {
+            m.env.wind.components.push(WindComponent::Profile {
+                argument: ProfileArgument::Time,
+                north,
+                east,
+                down,
+            });
+        }
+        let mut tuning = Tuning::default();
+        for (i, (param, _, _)) in self.tune.iter().enumerate() {
+            let v = p[self.n_wind() + i];
+            match param {
+                TuneParam::DeltaCl => tuning.delta_cl = v,
+                TuneParam::DeltaCd => tuning.delta_cd = v,
+                TuneParam::DeltaCm => tuning.delta_cm = v,
+                TuneParam::DeltaCRoll => tuning.delta_c_roll = v,
+                TuneParam::DeltaCYaw => tuning.delta_c_yaw = v,
+                TuneParam::ThrustFactor => tuning.thrust_factor = [v; crate::aircraft::MAX_ENGINES],
+                TuneParam::AlphaBias | TuneParam::AltitudeBias => {}
+            }
+        }
+        m.tuning = tuning;
+        m
+    }
+
+    fn bias(&self, p: &DVector<f64>, which: TuneParam) -> f64 {
+        self.tune
+            .iter()
+            .position(|(t, _, _)| *t == which)
+            .map_or(0.0, |i| p[self.n_wind() + i])
+    }
+
+    fn command(&self, t: f64) -> Controls {
+        let mut u = self.controls0;
+        for (c, times, values) in &self.drive {
+            let i = times.partition_point(|x| *x <= t);
+            let v = if i == 0 {
+                values[0]
+            } else if i >= times.len() {
+                values[times.len() - 1]
+            } else {
+                let f = (t - times[i - 1]) / (times[i] - times[i - 1]);
+                values[i - 1] + (values[i] - values[i - 1]) * f
+            };
+            c.set(&mut u, v);
+        }
+        u
+    }
+
+    fn initial_state(&self, model: &Model) -> StateVec {
+        let r = &self.initial;
+        let pos = Vector3::new(0.0, 0.0, model.env.plane.origin.elevation_m - r.altitude_m);
+        let euler = (r.phi_rad, r.theta_rad, r.psi_rad);
+        let r_nb = ned_from_body(&quat_from_euler(euler.0, euler.1, euler.2));
+        let wind = model.env.wind.sample(0.0, &pos).velocity_ned;
+        let vel_air = Vector3::new(r.alpha_rad.cos(), 0.0, r.alpha_rad.sin()) * r.tas_m_s;
+        let vel = vel_air + r_nb.transpose() * wind;
+        let u0 = self.command(0.0);
+        state_from(
+            pos,
+            vel,
+            euler,
+            Vector3::zeros(),
+            steady_spool(&u0, model.n_engines()),
+        )
+    }
+
+    /// Simulates the window; from a checkpoint when given (residuals before it are `prefix`).
+    fn simulate(
+        &self,
+        p: &DVector<f64>,
+        from: Option<(&(f64, StateVec, Controls, u64), &Run)>,
+    ) -> Run {
+        let model = self.model_for(p);
+        let dt = self.dt_s;
+        let (mut sim, start_t) = match from {
+            Some((cp, _)) => {
+                let mut s = Simulation::new(&model, cp.1, cp.2, dt);
+                s.resume_at(cp.0, cp.3);
+                (s, cp.0)
+            }
+            None => (
+                Simulation::new(&model, self.initial_state(&model), self.command(0.0), dt),
+                0.0,
+            ),
+        };
+        let mut simulated: Vec<Vec<f64>> = match from {
+            Some((_, nominal)) => nominal.simulated.clone(),
+            None => self
+                .references
+                .iter()
+                .map(|r| vec![f64::NAN; r.times.len()])
+                .collect(),
+        };
+        // next sample index per reference at or after start_t
+        let mut next: Vec<usize> = self
+            .references
+            .iter()
+            .map(|r| r.times.partition_point(|t| *t < start_t - 1e-9))
+            .collect();
+        let mut checkpoints = Vec::new();
+        let mut node = self.node_times.partition_point(|t| *t < start_t - 1e-9);
+        let mut prev: Outputs = sim.observe();
+        let mut prev_t = sim.time_s;
+        let mut diverged = None;
+        // samples exactly at the start
+        for (j, r) in self.references.iter().enumerate() {
+            while next[j] < r.times.len() && r.times[next[j]] <= prev_t + 1e-9 {
+                simulated[j][next[j]] = prev[r.var as usize];
+                next[j] += 1;
+            }
+        }
+        while sim.time_s < self.duration_s - 1e-9 {
+            while node < self.node_times.len() && self.node_times[node] <= sim.time_s + 1e-9 {
+                checkpoints.push((sim.time_s, sim.state, sim.controls, sim.steps()));
+                node += 1;
+            }
+            let u = self.command(sim.time_s);
+            if let Err(e) = sim.step(&u) {
+                diverged = Some(e.to_string());
+                break;
+            }
+            let t = sim.time_s;
+            let due = self
+                .references
+                .iter()
+                .enumerate()
+                .any(|(j, r)| next[j] < r.times.len() && r.times[next[j]] <= t + 1e-9);
+            if !due {
+                continue;
+            }
+            let o = sim.observe();
+            for (j, r) in self.references.iter().enumerate() {
+                while next[j] < r.times.len() && r.times[next[j]] <= t + 1e-9 {
+                    let ts = r.times[next[j]];
+                    let f = if t > prev_t {
+                        ((ts - prev_t) / (t - prev_t)).clamp(0.0, 1.0)
+                    } else {
+                        1.0
+                    };
+                    let a = prev[r.var as usize];
+                    let b = o[r.var as usize];
+                    let v = if r.var == Var::Psi {
+                        a + crate::pilot::wrap_angle(b - a) * f
+                    } else {
+                        a + (b - a) * f
+                    };
+                    simulated[j][next[j]] = v;
+                    next[j] += 1;
+                }
+            }
+            prev = o;
+            prev_t = t;
+        }
+        // a diverged run: what it did not reach counts as a large miss
+        let residuals = self.residuals(p, &simulated);
+        Run {
+            residuals,
+            checkpoints,
+            simulated,
+            diverged,
+        }
+    }
+
+    fn residuals(&self, p: &DVector<f64>, simulated: &[Vec<f64>]) -> DVector<f64> {
+        let alpha_bias = self.bias(p, TuneParam::AlphaBias);
+        let alt_bias = self.bias(p, TuneParam::AltitudeBias);
+        let mut r = Vec::new();
+        for (j, rf) in self.references.iter().enumerate() {
+            for (k, rec) in rf.values.iter().enumerate() {
+                let mut sim = simulated[j][k];
+                match rf.var {
+                    Var::Alpha => sim += alpha_bias,
+                    Var::PressureAlt | Var::AltMsl => sim += alt_bias,
+                    _ => {}
+                }
+                let mut d = rec - sim;
+                if rf.var == Var::Psi || rf.var == Var::Track {
+                    d = crate::pilot::wrap_angle(d);
+                }
+                r.push(if d.is_finite() { d / rf.sigma } else { 1e3 });
+            }
+        }
+        let n = self.node_times.len();
+        for a in 0..self.axes.len() {
+            for k in 1..n {
+                r.push((p[a * n + k] - p[a * n + k - 1]) / self.smooth_sigma);
+            }
+        }
+        for (i, (_, lo, hi)) in self.tune.iter().enumerate() {
+            // a weak prior: one half-range is 3 sigma
+            let centre = 0.5 * (lo + hi);
+            let sigma = (hi - lo) / 6.0;
+            r.push((p[self.n_wind() + i] - centre) / sigma.max(1e-12) * 0.1);
+        }
+        DVector::from_vec(r)
+    }
+
+    /// The Jacobian by forward differences, columns in parallel; wind-node
+    /// columns restart from the nominal run's checkpoint before their node.
+    pub fn jacobian_at(&self, p: &DVector<f64>) -> DMatrix<f64> {
+        let nominal = self.simulate(p, None);
+        let n = self.n_params();
+        let m = nominal.residuals.len();
+        let nodes = self.node_times.len();
+        let cols: Vec<DVector<f64>> = (0..n)
+            .into_par_iter()
+            .map(|j| {
+                let h = if j < self.n_wind() {
+                    1e-3
+                } else {
+                    1e-6 * (1.0 + p[j].abs()) * 10.0
+                };
+                let mut q = p.clone();
+                q[j] += h;
+                let run = if j < self.n_wind() {
+                    let k = j % nodes;
+                    if k >= 2 && k - 1 < nominal.checkpoints.len() {
+                        self.simulate(&q, Some((&nominal.checkpoints[k - 1], &nominal)))
+                    } else {
+                        self.simulate(&q, None)
+                    }
+                } else {
+                    self.simulate(&q, None)
+                };
+                (run.residuals - &nominal.residuals) / h
+            })
+            .collect();
+        let mut jac = DMatrix::zeros(m, n);
+        for (j, c) in cols.iter().enumerate() {
+            jac.set_column(j, c);
+        }
+        jac
+    }
+}
+
+impl Operator for Reconstruction {
+    type Param = DVector<f64>;
+    type Output = DVector<f64>;
+    fn apply(&self, p: &DVector<f64>) -> Result<DVector<f64>, ArgminError> {
+        Ok(self.simulate(p, None).residuals)
+    }
+}
+
+impl Jacobian for Reconstruction {
+    type Param = DVector<f64>;
+    type Jacobian = DMatrix<f64>;
+    fn jacobian(&self, p: &DVector<f64>) -> Result<DMatrix<f64>, ArgminError> {
+        Ok(self.jacobian_at(p))
+    }
+}
+
+/// Per-channel fit quality.
+#[derive(Debug, Clone, Serialize)]
+pub struct ChannelFit {
+    pub channel: &'static str,
+    pub unit: &'static str,
+    pub samples: usize,
+    pub sigma: f64,
+    pub rms_before: f64,
+    pub rms_after: f64,
+}
+
+/// One identified value.
+#[derive(Debug, Clone, Serialize)]
+pub struct Identified {
+    pub name: String,
+    pub unit: String,
+    pub value: f64,
+    pub sigma: f64,
+    pub at_bound: bool,
+}
+
+/// The fit report (JSON).
+#[derive(Debug, Clone, Serialize)]
+pub struct FitReport {
+    pub tool: String,
+    pub case: String,
+    pub recording: String,
+    pub window_s: [f64; 2],
+    pub solver: String,
+    pub termination: String,
+    pub iterations: u64,
+    pub cost_history: Vec<f64>,
+    pub wall_time_s: f64,
+    pub parameters: usize,
+    pub residuals: usize,
+    pub jacobian_rank: usize,
+    pub diagnostics: Vec<String>,
+    pub channels: Vec<ChannelFit>,
+    pub tuning: Vec<Identified>,
+    pub wind_nodes: Vec<WindNode>,
+    pub kinematic_wind: kinematic::KinematicWind,
+    /// Correlation matrix of the tuning parameters (rows and columns in `tuning` order).
+    pub tuning_correlation: Vec<Vec<f64>>,
+}
+
+/// An identified wind node with ±1σ.
+#[derive(Debug, Clone, Serialize)]
+pub struct WindNode {
+    pub time_s: f64,
+    pub north_m_s: f64,
+    pub east_m_s: f64,
+    pub down_m_s: f64,
+    pub sigma_north_m_s: f64,
+    pub sigma_east_m_s: f64,
+    pub sigma_down_m_s: f64,
+}
+
+/// The outcome of `recon fit`.
+pub struct FitOutcome {
+    pub report: FitReport,
+    pub problem: Reconstruction,
+    pub params: DVector<f64>,
+    /// (channel, times, recorded, simulated) in display units.
+    pub traces: Vec<(Var, Vec<f64>, Vec<f64>, Vec<f64>)>,
+}
+
+type KeyErr = (String, String);
+
+/// Sets up the reconstruction of a case with `[recording]` and `[fit]` sections.
+pub fn setup(
+    case_path: &Path,
+    case: &Case,
+) -> Result<
+    (
+        Reconstruction,
+        Recording,
+        RecordingDef,
+        DVector<f64>,
+        kinematic::KinematicWind,
+    ),
+    FileError,
+> {
+    let text = crate::files::read_text(case_path)?;
+    let file: FitCaseFile =
+        toml::from_str(&text).map_err(|e| FileError::whole(case_path, e.message().to_string()))?;
+    let at = |key: &str, msg: String| FileError::at_key(case_path, &text, key, msg);
+    let rec_def = file
+        .recording
+        .ok_or_else(|| at("recording", "a [recording] section is needed to fit".into()))?;
+    let fit = file.fit.ok_or_else(|| {
+        at(
+            "fit",
+            "a [fit] section is needed (drive, compare, wind, tune)".into(),
+        )
+    })?;
+    let dir = case_path.parent().unwrap_or(Path::new("."));
+    let rec_path = dir.join(&rec_def.file);
+    let map_path = dir.join(&rec_def.recorder);
+    let map =
+        RecorderMap::load(&map_path).map_err(|e| FileError::whole(&map_path, e.to_string()))?;
+    let recording = crate::recording::import(&rec_path, &map)
+        .map_err(|e| FileError::whole(&rec_path, e.to_string()))?;
+    let [t0, t1] = rec_def.window_s;
+    if !(t1 > t0) {
+        return Err(at(
+            "recording.window_s",
+            "window must be [t0, t1] with t1 > t0".into(),
+        ));
+    }
+    build(case, &recording, t0, t1, &fit)
+        .map(|(prob, p0, kin)| (prob, recording, rec_def, p0, kin))
+        .map_err(|(k, m)| at(&k, m))
+}
+
+fn build(
+    case: &Case,
+    rec: &Recording,
+    t0: f64,
+    t1: f64,
+    fit: &FitDef,
+) -> Result<(Reconstruction, DVector<f64>, kinematic::KinematicWind), KeyErr> {
+    let n_engines = case.aircraft.engines.len();
+    // the value at t0, or the first sample in the window (channels have their own slots)
+    let value_at = |v: Var| {
+        rec.by_var(v).and_then(|c| {
+            c.value_at(t0)
+                .or_else(|| c.window(t0, t1).values.into_iter().find(|x| x.is_finite()))
+        })
+    };
+    let need = |v: Var| {
+        value_at(v).ok_or_else(|| {
+            (
+                "recording".to_string(),
+                format!("the recording has no {v} at the window start"),
+            )
+        })
+    };
+    let atm = &case.environment.atmosphere;
+    let hp = need(Var::PressureAlt)?;
+    let altitude_m =
+        kinematic::geometric_altitude(atm, atmosphere::pressure_at_pressure_altitude(hp));
+    let cas = need(Var::Cas)?;
+    let tas_m_s = atmosphere::tas_from_cas(cas, &atm.at(altitude_m));
+    let theta = need(Var::Theta)?;
+    let initial = InitialRecord {
+        altitude_m,
+        tas_m_s,
+        alpha_rad: value_at(Var::Alpha).unwrap_or(theta),
+        theta_rad: theta,
+        phi_rad: need(Var::Phi)?,
+        psi_rad: need(Var::Psi)?,
+    };
+    let mut drive = Vec::new();
+    for (k, name) in fit.drive.iter().enumerate() {
+        let key = format!("fit.drive[{k}]");
+        let c = ControlId::from_name(name, n_engines)
+            .ok_or_else(|| (key.clone(), format!("unknown control '{name}'")))?;
+        let var = match c {
+            ControlId::Elevator => Var::Elevator,
+            ControlId::Aileron => Var::Aileron,
+            ControlId::Rudder => Var::Rudder,
+            ControlId::Flap => Var::Flap,
+            ControlId::Gear => Var::Gear,
+            ControlId::ThrottleOf(0) => Var::Throttle1,
+            ControlId::ThrottleOf(1) => Var::Throttle2,
+            _ => {
+                return Err((
+                    key,
+                    format!(
+                        "'{name}' cannot be driven from a recording (expected elevator, aileron, rudder, flap, gear, throttle_1, throttle_2)"
+                    ),
+                ));
+            }
+        };
+        let ch = rec
+            .by_var(var)
+            .ok_or_else(|| (key.clone(), format!("the recording has no {var} channel")))?;
+        let w = ch.window(t0, t1);
+        let (times, values): (Vec<f64>, Vec<f64>) = w
+            .times
+            .iter()
+            .zip(&w.values)
+            .filter(|(_, v)| v.is_finite())
+            .map(|(t, v)| (t - t0, *v))
+            .unzip();
+        if times.is_empty() {
+            return Err((key, format!("{var} has no samples in the window")));
+        }
+        drive.push((c, times, values));
+    }
+    let mut references = Vec::new();
+    for (k, c) in fit.compare.iter().enumerate() {
+        let key = format!("fit.compare[{k}]");
+        let sigma = units::parse_quantity_of(&c.sigma, c.channel.unit().dimension)
+            .map_err(|e| (format!("{key}.sigma"), e.to_string()))?;
+        if !(sigma > 0.0) {
+            return Err((format!("{key}.sigma"), "σ must be positive".into()));
+        }
+        let ch = rec.by_var(c.channel).ok_or_else(|| {
+            (
+                key.clone(),
+                format!("the recording has no {} channel", c.channel),
+            )
+        })?;
+        let w = ch.window(t0, t1);
+        let (times, values): (Vec<f64>, Vec<f64>) = w
+            .times
+            .iter()
+            .zip(&w.values)
+            .filter(|(_, v)| v.is_finite())
+            .map(|(t, v)| (t - t0, *v))
+            .unzip();
+        references.push(Reference {
+            var: c.channel,
+            sigma,
+            times,
+            values,
+        });
+    }
+    if references.iter().all(|r| r.times.is_empty()) {
+        return Err((
+            "fit.compare".into(),
+            "no compared channel has samples in the window: nothing to fit".into(),
+        ));
+    }
+    let duration_s = t1 - t0;
+    if !(fit.wind.node_spacing_s > 0.0) {
+        return Err(("fit.wind.node_spacing_s".into(), "must be positive".into()));
+    }
+    let n_nodes = (duration_s / fit.wind.node_spacing_s).ceil() as usize + 1;
+    let node_times: Vec<f64> = (0..n_nodes)
+        .map(|k| (k as f64 * fit.wind.node_spacing_s).min(duration_s + fit.wind.node_spacing_s))
+        .collect();
+    let mut axes = Vec::new();
+    for a in &fit.wind.axes {
+        axes.push(match a.as_str() {
+            "north" => 0,
+            "east" => 1,
+            "down" => 2,
+            other => {
+                return Err((
+                    "fit.wind.axes".into(),
+                    format!("expected north, east or down, found '{other}'"),
+                ));
+            }
+        });
+    }
+    let smooth_sigma = units::parse_quantity_of(&fit.wind.smoothness, Dimension::Velocity)
+        .map_err(|e| ("fit.wind.smoothness".to_string(), e.to_string()))?;
+    let mut tune = Vec::new();
+    for (k, t) in fit.tune.iter().enumerate() {
+        let (param, scale) = TuneParam::parse(&t.parameter).ok_or_else(|| {
+            (format!("fit.tune[{k}].parameter"), format!("unknown parameter '{}' (expected delta_cl, delta_cd, delta_cm, delta_c_roll, delta_c_yaw, thrust_factor, alpha_bias, altitude_bias)", t.parameter))
+        })?;
+        let (lo, hi) = (t.bounds[0] * scale, t.bounds[1] * scale);
+        if !(hi > lo) {
+            return Err((
+                format!("fit.tune[{k}].bounds"),
+                "bounds must be [min, max] with max > min".into(),
+            ));
+        }
+        if let Some(i) = t.initial
+            && !(t.bounds[0]..=t.bounds[1]).contains(&i)
+        {
+            return Err((
+                format!("fit.tune[{k}].initial"),
+                format!("the initial value {i} is outside the bounds {:?}", t.bounds),
+            ));
+        }
+        tune.push((param, lo, hi));
+    }
+    let kin_times: Vec<f64> = node_times.iter().map(|t| t + t0).collect();
+    let kin = kinematic::estimate(rec, atm, &kin_times, 2.0);
+    let mut base = crate::simulate::model_of(case);
+    base.env.wind = crate::dynamics::wind::WindField::calm();
+    let mut controls0 = Controls::default();
+    for k in n_engines..crate::aircraft::MAX_ENGINES {
+        controls0.engine_running[k] = false;
+    }
+    if let crate::scenario::case::InitialCondition::Trim(req) = &case.initial {
+        controls0.flap = req.config.flap;
+        controls0.gear = req.config.gear;
+    }
+    let problem = Reconstruction {
+        base,
+        dt_s: fit.dt_s,
+        duration_s,
+        drive,
+        references,
+        node_times,
+        axes,
+        smooth_sigma,
+        tune,
+        initial,
+        controls0,
+    };
+    let mut p0 = DVector::zeros(problem.n_params());
+    let n = problem.node_times.len();
+    if fit.wind.initial == "kinematic" {
+        for (a, &axis) in problem.axes.iter().enumerate() {
+            let series = [&kin.north, &kin.east, &kin.down][axis];
+            for k in 0..n {
+                let v = series[k];
+                p0[a * n + k] = if v.is_finite() { v } else { 0.0 };
+            }
+        }
+    }
+    for (i, t) in fit.tune.iter().enumerate() {
+        let (param, scale) = TuneParam::parse(&t.parameter).unwrap_or((TuneParam::DeltaCd, 1.0));
+        let default = if param == TuneParam::ThrustFactor {
+            1.0
+        } else {
+            0.0
+        };
+        p0[problem.n_wind() + i] = t.initial.unwrap_or(default) * scale;
+    }
+    Ok((problem, p0, kin))
+}
+
+/// Runs the fit and assembles the report.
+pub fn run(case_path: &Path, case: &Case) -> Result<FitOutcome, FileError> {
+    let started = std::time::Instant::now();
+    let (problem, recording, rec_def, p0, kin) = setup(case_path, case)?;
+    let n = problem.n_params();
+    let mut lower = DVector::from_element(n, -40.0);
+    let mut upper = DVector::from_element(n, 40.0);
+    for (i, (_, lo, hi)) in problem.tune.iter().enumerate() {
+        lower[problem.n_wind() + i] = *lo;
+        upper[problem.n_wind() + i] = *hi;
+    }
+    let before = problem.simulate(&p0, None);
+    let solver = lm::LevenbergMarquardt::new(lower.clone(), upper.clone());
+    let fit_def: FitCaseFile = toml::from_str(&crate::files::read_text(case_path)?)
+        .map_err(|e| FileError::whole(case_path, e.message().to_string()))?;
+    let max_iters = fit_def.fit.map_or(12, |f| f.max_iterations);
+    let result = Executor::new(problem, solver)
+        .configure(|s| s.param(p0.clone()).max_iters(max_iters))
+        .run()
+        .map_err(|e| FileError::whole(case_path, format!("the fit failed: {e}")))?;
+    let termination = result
+        .state()
+        .get_termination_reason()
+        .map_or("not terminated".to_string(), |r| r.to_string());
+    let iterations = result.state().get_iter();
+    let params = result.state().get_best_param().cloned().unwrap_or(p0);
+    let cost_history = result.solver().cost_history.clone();
+    let problem = result
+        .problem()
+        .problem
+        .as_ref()
+        .ok_or_else(|| FileError::whole(case_path, "the fit lost its problem".to_string()))?;
+    // rebuild: the executor owns the problem; take it back by value
+    let problem = Reconstruction {
+        base: problem.base.clone(),
+        dt_s: problem.dt_s,
+        duration_s: problem.duration_s,
+        drive: problem.drive.clone(),
+        references: problem.references.clone(),
+        node_times: problem.node_times.clone(),
+        axes: problem.axes.clone(),
+        smooth_sigma: problem.smooth_sigma,
+        tune: problem.tune.clone(),
+        initial: problem.initial,
+        controls0: problem.controls0,
+    };
+    let after = problem.simulate(&params, None);
+    // covariance from the Jacobian at the solution: (JᵀJ)⁻¹ in units of σ²
+    let j = problem.jacobian_at(&params);
+    let jtj = j.transpose() * &j;
+    // rank of J with its columns scaled to unit norm (unknowns of different units compare fairly)
+    let mut scaled = j.clone();
+    for mut c in scaled.column_iter_mut() {
+        let norm = c.norm();
+        if norm > 0.0 {
+            c /= norm;
+        }
+    }
+    let sv = scaled.svd(false, false).singular_values;
+    let max_sv = sv.max();
+    let rank = sv.iter().filter(|s| **s > max_sv * 1e-8).count();
+    let svd = jtj.svd(true, true);
+    let max_jtj = svd.singular_values.max();
+    let cov = svd
+        .pseudo_inverse(max_jtj * 1e-14)
+        .unwrap_or_else(|_| DMatrix::zeros(n, n));
+    let sigma_of = |i: usize| cov[(i, i)].max(0.0).sqrt();
+    let mut diagnostics = Vec::new();
+    if rank < n {
+        diagnostics.push(format!(
+            "the Jacobian has rank {rank} of {n}: {} combination(s) of unknowns are not determined by the data (see the σ of each value)",
+            n - rank
+        ));
+    }
+    let mut tuning = Vec::new();
+    for (i, (param, lo, hi)) in problem.tune.iter().enumerate() {
+        let k = problem.n_wind() + i;
+        let (unit, scale) = param.unit();
+        let v = params[k];
+        let s = sigma_of(k);
+        let at_bound = (v - lo).abs() < 1e-9 * (hi - lo) || (v - hi).abs() < 1e-9 * (hi - lo);
+        if at_bound {
+            diagnostics.push(format!(
+                "{} ended at a bound ({:.4} {unit}): the data push it beyond its range",
+                param.name(),
+                v / scale
+            ));
+        }
+        if s > (hi - lo) {
+            diagnostics.push(format!(
+                "{} is poorly observable: its σ ({:.4} {unit}) exceeds its whole range",
+                param.name(),
+                s / scale
+            ));
+        }
+        tuning.push(Identified {
+            name: param.name().into(),
+            unit: unit.into(),
+            value: v / scale,
+            sigma: s / scale,
+            at_bound,
+        });
+    }
+    let mut corr = vec![vec![0.0; problem.tune.len()]; problem.tune.len()];
+    for a in 0..problem.tune.len() {
+        for b in 0..problem.tune.len() {
+            let (ka, kb) = (problem.n_wind() + a, problem.n_wind() + b);
+            let d = (cov[(ka, ka)] * cov[(kb, kb)]).sqrt();
+            corr[a][b] = if d > 0.0 { cov[(ka, kb)] / d } else { 0.0 };
+        }
+    }
+    let nodes = problem.node_times.len();
+    let wind_value = |axis: usize, k: usize, p: &DVector<f64>| {
+        problem
+            .axes
+            .iter()
+            .position(|a| *a == axis)
+            .map_or((0.0, 0.0), |a| (p[a * nodes + k], sigma_of(a * nodes + k)))
+    };
+    let wind_nodes = (0..nodes)
+        .map(|k| {
+            let (n_, sn) = wind_value(0, k, &params);
+            let (e_, se) = wind_value(1, k, &params);
+            let (d_, sd) = wind_value(2, k, &params);
+            WindNode {
+                time_s: problem.node_times[k],
+                north_m_s: n_,
+                east_m_s: e_,
+                down_m_s: d_,
+                sigma_north_m_s: sn,
+                sigma_east_m_s: se,
+                sigma_down_m_s: sd,
+            }
+        })
+        .collect();
+    let rms = |run: &Run, j: usize| {
+        let r = &problem.references[j];
+        let ab = problem.bias(
+            if std::ptr::eq(run, &before) {
+                &params
+            } else {
+                &params
+            },
+            TuneParam::AlphaBias,
+        );
+        let _ = ab;
+        let mut s = 0.0;
+        let mut c = 0.0;
+        for (k, rec) in r.values.iter().enumerate() {
+            let mut d = rec - run.simulated[j][k];
+            if r.var == Var::Psi {
+                d = crate::pilot::wrap_angle(d);
+            }
+            if d.is_finite() {
+                s += d * d;
+                c += 1.0;
+            }
+        }
+        if c > 0.0 {
+            r.var.unit().from_si((s / c).sqrt()) - r.var.unit().from_si(0.0)
+        } else {
+            f64::NAN
+        }
+    };
+    let channels = problem
+        .references
+        .iter()
+        .enumerate()
+        .map(|(j, r)| ChannelFit {
+            channel: r.var.name(),
+            unit: r.var.spec().unit,
+            samples: r.times.len(),
+            sigma: r.var.unit().from_si(r.sigma) - r.var.unit().from_si(0.0),
+            rms_before: rms(&before, j),
+            rms_after: rms(&after, j),
+        })
+        .collect();
+    if let Some(d) = &after.diverged {
+        diagnostics.push(format!("the fitted flight diverged: {d}"));
+    }
+    let traces = problem
+        .references
+        .iter()
+        .enumerate()
+        .map(|(j, r)| {
+            let u = r.var.unit();
+            (
+                r.var,
+                r.times.clone(),
+                r.values.iter().map(|v| u.from_si(*v)).collect(),
+                after.simulated[j].iter().map(|v| u.from_si(*v)).collect(),
+            )
+        })
+        .collect();
+    let report = FitReport {
+        tool: format!("recon {}", env!("CARGO_PKG_VERSION")),
+        case: case.name.clone(),
+        recording: recording.source.display().to_string(),
+        window_s: rec_def.window_s,
+        solver: "argmin Executor with a bounded Levenberg-Marquardt solver (src/fit/lm.rs), forward-difference Jacobian in parallel (rayon)".into(),
+        termination,
+        iterations,
+        cost_history,
+        wall_time_s: started.elapsed().as_secs_f64(),
+        parameters: n,
+        residuals: after.residuals.len(),
+        jacobian_rank: rank,
+        diagnostics,
+        channels,
+        tuning,
+        wind_nodes,
+        kinematic_wind: kin,
+        tuning_correlation: corr,
+    };
+    Ok(FitOutcome {
+        report,
+        problem,
+        params,
+        traces,
+    })
+}
+
+/// Writes fit.json, traces.csv and the reconstructed scenario S0 (s0.toml) into `dir`.
+pub fn write(dir: &Path, case_path: &Path, out: &FitOutcome) -> std::io::Result<PathBuf> {
+    use std::io::Write;
+    std::fs::create_dir_all(dir)?;
+    std::fs::write(
+        dir.join("fit.json"),
+        serde_json::to_string_pretty(&out.report).map_err(std::io::Error::other)? + "\n",
+    )?;
+    let mut w = std::io::BufWriter::new(std::fs::File::create(dir.join("traces.csv"))?);
+    writeln!(w, "channel,unit,time [s],recorded,simulated")?;
+    for (var, times, rec, sim) in &out.traces {
+        for k in 0..times.len() {
+            writeln!(
+                w,
+                "{},{},{},{},{}",
+                var.name(),
+                var.spec().unit,
+                times[k],
+                rec[k],
+                sim[k]
+            )?;
+        }
+    }
+    w.flush()?;
+    // S0: the case with the identified wind as a W profile and the tuning
+    let text = std::fs::read_to_string(case_path)?;
+    let mut s0 = String::new();
+    s0.push_str(&format!(
+        "# Reconstructed scenario S0 written by `recon fit` from {}\n# (identified wind and tuning appended; see fit.json for σ and diagnostics)\n\n",
+        case_path.display()
+    ));
+    // the aircraft path, made absolute so that S0 loads from the report folder
+    let case_dir = case_path.parent().unwrap_or(Path::new("."));
+    for line in text.lines() {
+        let trimmed = line.trim_start();
+        if let Some(rest) = trimmed.strip_prefix("aircraft")
+            && let Some(value) = rest.trim_start().strip_prefix('=')
+            && let Some(rel) = value.trim().split('"').nth(1)
+        {
+            let abs =
+                std::fs::canonicalize(case_dir.join(rel)).unwrap_or_else(|_| case_dir.join(rel));
+            s0.push_str(&format!("aircraft = \"{}\"\n", abs.display()));
+            continue;
+        }
+        s0.push_str(line);
+        s0.push('\n');
+    }
+    let nodes = &out.report.wind_nodes;
+    let list = |f: &dyn Fn(&WindNode) -> f64| {
+        nodes
+            .iter()
+            .map(|n| format!("{:.4}", f(n)))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    s0.push_str("\n# ---- identified by recon fit ----\n[[wind]]\n");
+    s0.push_str(&format!(
+        "profile = {{ argument = \"time\", argument_unit = \"s\", breakpoints = [{}], unit = \"m/s\", north = [{}], east = [{}], down = [{}] }}\n",
+        list(&|n| n.time_s),
+        list(&|n| n.north_m_s),
+        list(&|n| n.east_m_s),
+        list(&|n| n.down_m_s)
+    ));
+    s0.push_str("\n[tuning]\n");
+    for t in &out.report.tuning {
+        s0.push_str(&format!(
+            "{} = {:.6}  # {} ± {:.6} (1σ)\n",
+            t.name, t.value, t.unit, t.sigma
+        ));
+    }
+    let path = dir.join("s0.toml");
+    std::fs::write(&path, s0)?;
+    Ok(path)
+}

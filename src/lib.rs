@@ -18,5 +18,6 @@ pub mod pilot;
 pub mod safety;
 pub mod scenario;
 pub mod simulate;
+pub mod tree;
 pub mod units;
 pub mod vars;

@@ -60,6 +60,11 @@ enum Command {
         #[arg(required = true)]
         files: Vec<PathBuf>,
     },
+    /// Grow the situational trees of a forest file (seed 000) into an SQLite store.
+    ///
+    /// Writes the store (default reports/<forest>/forest.sqlite) and summary.json/summary.txt:
+    /// counts per safety category, hazards and precursors, safety windows.
+    Tree(recon::tree::TreeArgs),
 }
 
 fn main() -> ExitCode {
@@ -82,6 +87,7 @@ fn run(cli: Cli) -> anyhow::Result<u8> {
             rate,
         } => simulate_cmd(&case, out, duration, rate),
         Command::Check { files } => check_cmd(&files),
+        Command::Tree(args) => recon::tree::run_tree(&args),
     }
 }
 

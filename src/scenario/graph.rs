@@ -711,11 +711,17 @@ fn elementary(
     // gain in display units: control unit per second per goal unit; the control is the
     // observer's own, or else its task's (an observer naming neither has no unit for its gain)
     let task_control = task.and_then(|i| match &processes[i] {
-        ProcessDef::Task(t) => t.controls.first().and_then(|c| ControlId::from_name(c, n_engines)),
+        ProcessDef::Task(t) => t
+            .controls
+            .first()
+            .and_then(|c| ControlId::from_name(c, n_engines)),
         _ => None,
     });
     let Some(scale_control) = control.or(task_control) else {
-        return Err((format!("{key}.control"), "name the control or the task the observer feeds".into()));
+        return Err((
+            format!("{key}.control"),
+            "name the control or the task the observer feeds".into(),
+        ));
     };
     let control_scale = control_unit_scale(scale_control, aircraft);
     let gain = e.gain * control_scale / goal_unit.scale;

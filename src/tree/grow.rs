@@ -1,0 +1,362 @@
+//! Growing a situational tree 𝔗 = S·Γ (seed 000, formula (4), section
+//! "Situational tree as knowledge base"): every branch is the baseline case
+//! with one combination of factor values applied, flown and graded.
+//!
+//! Why it is built this way:
+//! - branches are independent (no shared RNG, no shared state besides the
+//!   read-only baseline), so they run in parallel on a rayon pool and the
+//!   stored result of a branch does not depend on the thread count or on
+//!   which other branches ran before it (which is what makes `--resume`
+//!   equivalent to an uninterrupted run);
+//! - results go through a channel to one writer on the calling thread (the
+//!   SQLite connection is not shared), which commits each branch as it
+//!   arrives; the order of arrival does not matter because everything is
+//!   keyed and read back by branch id;
+//! - a branch that diverges, or cannot even start (e.g. no trim), is a
+//!   result, not an error: it is stored grey with its reason and the tree
+//!   goes on.
+
+use super::factor::Target;
+use super::forest::{Branch, TreePlan};
+use crate::files::FileError;
+use crate::safety::{
+    CategoryConfig, ConstraintSet, Grader, PartialSpectrum, SafetyCategory, Series, Spectrum,
+};
+use crate::scenario::Case;
+use crate::simulate::{self, RunStatus};
+use crate::vars::Var;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+const G0_M_S2: f64 = 9.80665;
+
+/// A factor value of a branch, in the unit the forest file used.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FactorValue {
+    pub factor: String,
+    pub value: f64,
+    pub unit: String,
+}
+
+/// Key metrics of one flight, display units in the names. `None` when the
+/// variable was not recorded or the flight has no samples.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    pub min_height_agl_m: Option<f64>,
+    pub max_alpha_deg: Option<f64>,
+    pub max_abs_bank_deg: Option<f64>,
+    pub min_ias_km_h: Option<f64>,
+    pub min_nz_g: Option<f64>,
+    pub max_nz_g: Option<f64>,
+    /// max of h_agl + V_tas²/(2 g).
+    pub max_energy_height_m: Option<f64>,
+}
+
+/// How a branch ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BranchStatus {
+    /// Ran to the case's duration.
+    Completed,
+    /// The stop event was recognised.
+    Stopped,
+    /// The stop event was not recognised before the time limit.
+    TimeLimit,
+    /// The simulation diverged (stored grey with its reason).
+    Diverged,
+    /// The run could not start (e.g. no trim) or its flight could not be graded.
+    Failed,
+}
+
+impl BranchStatus {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            BranchStatus::Completed => "completed",
+            BranchStatus::Stopped => "stopped",
+            BranchStatus::TimeLimit => "time_limit",
+            BranchStatus::Diverged => "diverged",
+            BranchStatus::Failed => "failed",
+        }
+    }
+}
+
+/// Everything stored for one branch.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BranchRecord {
+    pub tree: String,
+    pub branch: usize,
+    pub factors: Vec<FactorValue>,
+    pub values_si: Vec<f64>,
+    pub status: BranchStatus,
+    pub reason: Option<String>,
+    /// `None`: grey (uncertain), e.g. a diverged branch.
+    pub category: Option<SafetyCategory>,
+    pub integral: Spectrum,
+    pub partial: Vec<PartialSpectrum>,
+    pub event_times: Vec<(String, Option<f64>)>,
+    pub metrics: Metrics,
+    pub simulated_s: f64,
+    /// Wall time of the run, s: the only field that differs from run to run.
+    pub wall_s: f64,
+    /// The flight as CSV, when asked for.
+    #[serde(default)]
+    pub flight_csv: Option<String>,
+}
+
+impl BranchRecord {
+    /// The record without its wall time (what must be identical whatever the
+    /// thread count, and after a resume).
+    pub fn results(&self) -> BranchRecord {
+        BranchRecord {
+            wall_s: 0.0,
+            ..self.clone()
+        }
+    }
+}
+
+/// A tree ready to grow: the plan bound to its baseline case.
+#[derive(Debug, Clone)]
+pub struct TreeRun {
+    pub plan: TreePlan,
+    pub baseline: Case,
+    pub targets: Vec<Target>,
+    pub constraints: ConstraintSet,
+    pub config: CategoryConfig,
+}
+
+/// Variables the metrics need.
+const METRIC_VARS: [Var; 7] = [
+    Var::Time,
+    Var::HeightAgl,
+    Var::Alpha,
+    Var::Phi,
+    Var::Ias,
+    Var::Nz,
+    Var::Tas,
+];
+
+impl TreeRun {
+    /// Binds `plan` to `case` (factor elements and attributes checked) and
+    /// makes sure the flight records what grading and metrics need.
+    pub fn new(
+        plan: &TreePlan,
+        case: &Case,
+        constraints: &ConstraintSet,
+        config: &CategoryConfig,
+    ) -> Result<TreeRun, FileError> {
+        let targets = plan.bind(case)?;
+        let mut baseline = case.clone();
+        let needed = METRIC_VARS
+            .iter()
+            .copied()
+            .chain(constraints.constraints.iter().map(|c| c.var));
+        for v in needed {
+            if !baseline.outputs.contains(&v) {
+                baseline.outputs.push(v);
+            }
+        }
+        if let Some(d) = plan.duration_s {
+            baseline.duration_s = d;
+        }
+        Ok(TreeRun {
+            plan: plan.clone(),
+            baseline,
+            targets,
+            constraints: constraints.clone(),
+            config: config.clone(),
+        })
+    }
+
+    /// A grader with this tree's settings (one per worker thread).
+    pub fn grader(&self) -> Grader {
+        Grader::new(self.config.clone(), self.constraints.outside_validity)
+    }
+
+    /// The baseline case with one branch's factor values applied.
+    pub fn case_of(&self, branch: &Branch) -> Case {
+        let mut case = self.baseline.clone();
+        for (t, v) in self.targets.iter().zip(&branch.values_si) {
+            t.apply(&mut case, *v);
+        }
+        case
+    }
+
+    /// Flies and grades one branch.
+    pub fn run_branch(
+        &self,
+        branch: &Branch,
+        grader: &mut Grader,
+        keep_flight: bool,
+    ) -> BranchRecord {
+        let started = Instant::now();
+        let case = self.case_of(branch);
+        let factors = self
+            .plan
+            .factors
+            .iter()
+            .zip(&branch.values_si)
+            .map(|(f, v)| FactorValue {
+                factor: f.id.clone(),
+                value: f.sweep.display(*v),
+                unit: f.sweep.unit.clone(),
+            })
+            .collect();
+        let mut record = BranchRecord {
+            tree: self.plan.id.clone(),
+            branch: branch.id,
+            factors,
+            values_si: branch.values_si.clone(),
+            status: BranchStatus::Failed,
+            reason: None,
+            category: None,
+            integral: Spectrum::default(),
+            partial: Vec::new(),
+            event_times: Vec::new(),
+            metrics: Metrics::default(),
+            simulated_s: 0.0,
+            wall_s: 0.0,
+            flight_csv: None,
+        };
+        let (flight, summary, _log) = match simulate::run(&case) {
+            Ok(r) => r,
+            Err(e) => {
+                record.reason = Some(e.to_string());
+                record.wall_s = started.elapsed().as_secs_f64();
+                return record;
+            }
+        };
+        record.simulated_s = summary.simulated_s;
+        record.event_times = summary
+            .event_times
+            .iter()
+            .map(|(id, t)| (id.clone(), t.filter(|x| x.is_finite())))
+            .collect();
+        let (status, reason) = match &summary.status {
+            RunStatus::Completed => (BranchStatus::Completed, None),
+            RunStatus::Stopped { .. } => (BranchStatus::Stopped, None),
+            RunStatus::TimeLimit { waiting_for, .. } => (
+                BranchStatus::TimeLimit,
+                Some(format!("time limit; waiting for {waiting_for}")),
+            ),
+            RunStatus::Diverged { reason, time_s } => (
+                BranchStatus::Diverged,
+                Some(format!("diverged at {time_s:.2} s: {reason}")),
+            ),
+        };
+        record.status = status;
+        record.reason = reason;
+        record.metrics = metrics(&flight);
+        let timed = self.constraints.resolve(|id| {
+            record
+                .event_times
+                .iter()
+                .find(|(e, _)| e == id)
+                .and_then(|(_, t)| *t)
+        });
+        let vars: Vec<Var> = timed.iter().map(|c| c.var).collect();
+        match Series::from_flight(&flight, &vars).and_then(|s| grader.grade(&s, &timed)) {
+            Ok(g) => {
+                record.integral = g.integral;
+                record.partial = g.partial;
+                record.category = if status == BranchStatus::Diverged {
+                    None
+                } else {
+                    g.category
+                };
+            }
+            Err(e) => {
+                record.status = BranchStatus::Failed;
+                record.reason = Some(format!("grading: {e}"));
+            }
+        }
+        if keep_flight {
+            let mut buf = Vec::new();
+            if flight.write_csv(&mut buf).is_ok() {
+                record.flight_csv = String::from_utf8(buf).ok();
+            }
+        }
+        record.wall_s = started.elapsed().as_secs_f64();
+        record
+    }
+}
+
+fn metrics(flight: &crate::simulate::Flight) -> Metrics {
+    let col = |v: Var| flight.column(v).filter(|c| !c.is_empty());
+    let fold = |c: &Option<Vec<f64>>, f: fn(f64, f64) -> f64, init: f64| {
+        c.as_ref()
+            .map(|c| c.iter().copied().filter(|x| x.is_finite()).fold(init, f))
+            .filter(|x| x.is_finite())
+    };
+    let h = col(Var::HeightAgl);
+    let alpha = col(Var::Alpha);
+    let phi = col(Var::Phi).map(|c| c.iter().map(|x| x.abs()).collect());
+    let ias = col(Var::Ias);
+    let nz = col(Var::Nz);
+    let tas = col(Var::Tas);
+    let energy = match (&h, &tas) {
+        (Some(h), Some(v)) => Some(
+            h.iter()
+                .zip(v)
+                .map(|(h, v)| h + v * v / (2.0 * G0_M_S2))
+                .collect(),
+        ),
+        _ => None,
+    };
+    let deg = |x: f64| Var::Alpha.display(x);
+    let g = |x: f64| Var::Nz.display(x);
+    Metrics {
+        min_height_agl_m: fold(&h, f64::min, f64::INFINITY),
+        max_alpha_deg: fold(&alpha, f64::max, f64::NEG_INFINITY).map(deg),
+        max_abs_bank_deg: fold(&phi, f64::max, f64::NEG_INFINITY).map(deg),
+        min_ias_km_h: fold(&ias, f64::min, f64::INFINITY).map(|v| Var::Ias.display(v)),
+        min_nz_g: fold(&nz, f64::min, f64::INFINITY).map(g),
+        max_nz_g: fold(&nz, f64::max, f64::NEG_INFINITY).map(g),
+        max_energy_height_m: fold(&energy, f64::max, f64::NEG_INFINITY),
+    }
+}
+
+/// Grows `branches` of `run` on `pool`, handing each record to `sink` on the
+/// calling thread as it is finished. `limit` stops after that many branches
+/// (an interruption on purpose: tests and `--limit`). If `sink` fails, the
+/// workers stop taking new branches and the error is returned.
+pub fn grow<E: Send>(
+    run: &TreeRun,
+    branches: &[Branch],
+    pool: &rayon::ThreadPool,
+    keep_flights: bool,
+    limit: Option<usize>,
+    mut sink: impl FnMut(BranchRecord) -> Result<(), E>,
+) -> Result<(), E> {
+    let todo = &branches[..limit.map_or(branches.len(), |l| l.min(branches.len()))];
+    let cancel = AtomicBool::new(false);
+    std::thread::scope(|s| {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<BranchRecord>(64);
+        let cancel = &cancel;
+        s.spawn(move || {
+            pool.install(|| {
+                todo.par_iter().for_each_init(
+                    || (tx.clone(), run.grader()),
+                    |(tx, grader), b| {
+                        if cancel.load(Ordering::Relaxed) {
+                            return;
+                        }
+                        let r = run.run_branch(b, grader, keep_flights);
+                        if tx.send(r).is_err() {
+                            cancel.store(true, Ordering::Relaxed);
+                        }
+                    },
+                );
+            });
+            drop(tx);
+        });
+        for record in rx {
+            if let Err(e) = sink(record) {
+                cancel.store(true, Ordering::Relaxed);
+                return Err(e);
+            }
+        }
+        Ok(())
+    })
+}

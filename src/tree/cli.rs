@@ -237,7 +237,7 @@ pub fn run_tree(args: &TreeArgs) -> anyhow::Result<u8> {
             *b -= n;
         }
         let records = store.branches(&plan.id)?;
-        summaries.push(summarize(plan, &records).map_err(anyhow::Error::msg)?);
+        summaries.push(summarize(plan, &records));
     }
     let wall_s = started.elapsed().as_secs_f64();
     let summary = ForestSummary {

@@ -40,6 +40,8 @@ pub struct TreeSummary {
     /// Category III.
     pub precursors: Vec<Combination>,
     pub windows: Vec<SafetyWindow>,
+    /// Windows that could not be drawn (e.g. a partly grown tree).
+    pub notes: Vec<String>,
     /// Simulated flight time in the store, h.
     pub flight_hours: f64,
     /// Sum of the branches' wall times, s (CPU time of the runs).
@@ -47,7 +49,7 @@ pub struct TreeSummary {
 }
 
 /// Summarizes the stored `records` of `plan`.
-pub fn summarize(plan: &TreePlan, records: &[BranchRecord]) -> Result<TreeSummary, String> {
+pub fn summarize(plan: &TreePlan, records: &[BranchRecord]) -> TreeSummary {
     let mut counts: BTreeMap<String, usize> = BTreeMap::new();
     for c in SafetyCategory::ALL {
         counts.insert(c.code().to_string(), 0);
@@ -80,13 +82,15 @@ pub fn summarize(plan: &TreePlan, records: &[BranchRecord]) -> Result<TreeSummar
         })
         .collect();
     let mut windows = Vec::new();
+    let mut notes = Vec::new();
     for spec in &plan.windows {
-        windows.extend(
-            safety_windows(&names, &grades, spec)
-                .map_err(|e| format!("tree {}: window: {e}", plan.id))?,
-        );
+        // a partly grown tree may not yet vary a window's factor: a note, not an error
+        match safety_windows(&names, &grades, spec) {
+            Ok(w) => windows.extend(w),
+            Err(e) => notes.push(format!("window {} x {}: {e}", spec.rows, spec.columns)),
+        }
     }
-    Ok(TreeSummary {
+    TreeSummary {
         tree: plan.id.clone(),
         name: plan.name.clone(),
         case: plan.case_path.display().to_string(),
@@ -106,9 +110,10 @@ pub fn summarize(plan: &TreePlan, records: &[BranchRecord]) -> Result<TreeSummar
         hazards,
         precursors,
         windows,
+        notes,
         flight_hours: records.iter().map(|r| r.simulated_s).sum::<f64>() / 3600.0,
         run_s: records.iter().map(|r| r.wall_s).sum(),
-    })
+    }
 }
 
 /// Groups combinations by the value of their first factor: "θ_G = 16: γ_G
@@ -172,6 +177,9 @@ impl TreeSummary {
             for line in grouped(list) {
                 let _ = writeln!(s, "    {line}");
             }
+        }
+        for n in &self.notes {
+            let _ = writeln!(s, "  note: {n}");
         }
         for w in &self.windows {
             let fixed: Vec<String> = w.fixed.iter().map(|(k, v)| format!("{k}={v}")).collect();

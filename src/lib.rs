@@ -20,5 +20,6 @@ pub mod recording;
 pub mod safety;
 pub mod scenario;
 pub mod simulate;
+pub mod tree;
 pub mod units;
 pub mod vars;

@@ -81,6 +81,11 @@ enum Command {
         #[arg(required = true)]
         files: Vec<PathBuf>,
     },
+    /// Grow the situational trees of a forest file (seed 000) into an SQLite store.
+    ///
+    /// Writes the store (default reports/<forest>/forest.sqlite) and summary.json/summary.txt:
+    /// counts per safety category, hazards and precursors, safety windows.
+    Tree(recon::tree::TreeArgs),
 }
 
 fn main() -> ExitCode {
@@ -106,6 +111,7 @@ fn run(cli: Cli) -> anyhow::Result<u8> {
         Command::Fit { case, out } => fit_cmd(&case, out),
         Command::Import(args) => recon::recording::cli::run_import(&args),
         Command::Export(args) => recon::recording::cli::run_export(&args),
+        Command::Tree(args) => recon::tree::run_tree(&args),
     }
 }
 

@@ -211,11 +211,17 @@ pub struct InitialRecord {
     pub psi_rad: f64,
 }
 
+/// A saved point of the nominal run: time, state, actual controls, step count.
+type Checkpoint = (f64, StateVec, Controls, u64);
+
+/// One compared channel: variable, times, recorded and simulated values (display units).
+pub type Trace = (Var, Vec<f64>, Vec<f64>, Vec<f64>);
+
 /// A simulation of the window with residuals and checkpoints.
 struct Run {
     residuals: DVector<f64>,
     /// (time, state, controls, steps) at each node time.
-    checkpoints: Vec<(f64, StateVec, Controls, u64)>,
+    checkpoints: Vec<Checkpoint>,
     /// Simulated values at every reference sample (SI), and the divergence if any.
     simulated: Vec<Vec<f64>>,
     diverged: Option<String>,
@@ -310,11 +316,7 @@ impl Reconstruction {
     }
 
     /// Simulates the window; from a checkpoint when given (residuals before it are `prefix`).
-    fn simulate(
-        &self,
-        p: &DVector<f64>,
-        from: Option<(&(f64, StateVec, Controls, u64), &Run)>,
-    ) -> Run {
+    fn simulate(&self, p: &DVector<f64>, from: Option<(&Checkpoint, &Run)>) -> Run {
         let model = self.model_for(p);
         let dt = self.dt_s;
         let (mut sim, start_t) = match from {
@@ -557,7 +559,7 @@ pub struct FitOutcome {
     pub problem: Reconstruction,
     pub params: DVector<f64>,
     /// (channel, times, recorded, simulated) in display units.
-    pub traces: Vec<(Var, Vec<f64>, Vec<f64>, Vec<f64>)>,
+    pub traces: Vec<Trace>,
 }
 
 type KeyErr = (String, String);
@@ -597,7 +599,7 @@ pub fn setup(
     let recording = crate::recording::import(&rec_path, &map)
         .map_err(|e| FileError::whole(&rec_path, e.to_string()))?;
     let [t0, t1] = rec_def.window_s;
-    if !(t1 > t0) {
+    if t1.is_nan() || t1 <= t0 {
         return Err(at(
             "recording.window_s",
             "window must be [t0, t1] with t1 > t0".into(),
@@ -689,7 +691,7 @@ fn build(
         let key = format!("fit.compare[{k}]");
         let sigma = units::parse_quantity_of(&c.sigma, c.channel.unit().dimension)
             .map_err(|e| (format!("{key}.sigma"), e.to_string()))?;
-        if !(sigma > 0.0) {
+        if sigma.is_nan() || sigma <= 0.0 {
             return Err((format!("{key}.sigma"), "σ must be positive".into()));
         }
         let ch = rec.by_var(c.channel).ok_or_else(|| {
@@ -720,7 +722,7 @@ fn build(
         ));
     }
     let duration_s = t1 - t0;
-    if !(fit.wind.node_spacing_s > 0.0) {
+    if fit.wind.node_spacing_s.is_nan() || fit.wind.node_spacing_s <= 0.0 {
         return Err(("fit.wind.node_spacing_s".into(), "must be positive".into()));
     }
     let n_nodes = (duration_s / fit.wind.node_spacing_s).ceil() as usize + 1;
@@ -749,7 +751,7 @@ fn build(
             (format!("fit.tune[{k}].parameter"), format!("unknown parameter '{}' (expected delta_cl, delta_cd, delta_cm, delta_c_roll, delta_c_yaw, thrust_factor, alpha_bias, altitude_bias)", t.parameter))
         })?;
         let (lo, hi) = (t.bounds[0] * scale, t.bounds[1] * scale);
-        if !(hi > lo) {
+        if hi.is_nan() || hi <= lo {
             return Err((
                 format!("fit.tune[{k}].bounds"),
                 "bounds must be [min, max] with max > min".into(),
@@ -838,7 +840,11 @@ pub fn run(case_path: &Path, case: &Case) -> Result<FitOutcome, FileError> {
         .get_termination_reason()
         .map_or("not terminated".to_string(), |r| r.to_string());
     let iterations = result.state().get_iter();
-    let params = result.state().get_best_param().cloned().unwrap_or(p0);
+    let params = result
+        .state()
+        .get_best_param()
+        .cloned()
+        .unwrap_or_else(|| p0.clone());
     let cost_history = result.solver().cost_history.clone();
     let problem = result
         .problem()
@@ -916,14 +922,18 @@ pub fn run(case_path: &Path, case: &Case) -> Result<FitOutcome, FileError> {
             at_bound,
         });
     }
-    let mut corr = vec![vec![0.0; problem.tune.len()]; problem.tune.len()];
-    for a in 0..problem.tune.len() {
-        for b in 0..problem.tune.len() {
-            let (ka, kb) = (problem.n_wind() + a, problem.n_wind() + b);
-            let d = (cov[(ka, ka)] * cov[(kb, kb)]).sqrt();
-            corr[a][b] = if d > 0.0 { cov[(ka, kb)] / d } else { 0.0 };
-        }
-    }
+    let nt = problem.tune.len();
+    let corr: Vec<Vec<f64>> = (0..nt)
+        .map(|a| {
+            (0..nt)
+                .map(|b| {
+                    let (ka, kb) = (problem.n_wind() + a, problem.n_wind() + b);
+                    let d = (cov[(ka, ka)] * cov[(kb, kb)]).sqrt();
+                    if d > 0.0 { cov[(ka, kb)] / d } else { 0.0 }
+                })
+                .collect()
+        })
+        .collect();
     let nodes = problem.node_times.len();
     let wind_value = |axis: usize, k: usize, p: &DVector<f64>| {
         problem
@@ -948,22 +958,19 @@ pub fn run(case_path: &Path, case: &Case) -> Result<FitOutcome, FileError> {
             }
         })
         .collect();
-    let rms = |run: &Run, j: usize| {
+    // RMS of recorded − simulated (with the sensor biases of the parameters used), display units
+    let rms = |run: &Run, p: &DVector<f64>, j: usize| {
         let r = &problem.references[j];
-        let ab = problem.bias(
-            if std::ptr::eq(run, &before) {
-                &params
-            } else {
-                &params
-            },
-            TuneParam::AlphaBias,
-        );
-        let _ = ab;
+        let bias = match r.var {
+            Var::Alpha => problem.bias(p, TuneParam::AlphaBias),
+            Var::PressureAlt | Var::AltMsl => problem.bias(p, TuneParam::AltitudeBias),
+            _ => 0.0,
+        };
         let mut s = 0.0;
         let mut c = 0.0;
         for (k, rec) in r.values.iter().enumerate() {
-            let mut d = rec - run.simulated[j][k];
-            if r.var == Var::Psi {
+            let mut d = rec - (run.simulated[j][k] + bias);
+            if r.var == Var::Psi || r.var == Var::Track {
                 d = crate::pilot::wrap_angle(d);
             }
             if d.is_finite() {
@@ -986,8 +993,8 @@ pub fn run(case_path: &Path, case: &Case) -> Result<FitOutcome, FileError> {
             unit: r.var.spec().unit,
             samples: r.times.len(),
             sigma: r.var.unit().from_si(r.sigma) - r.var.unit().from_si(0.0),
-            rms_before: rms(&before, j),
-            rms_after: rms(&after, j),
+            rms_before: rms(&before, &p0, j),
+            rms_after: rms(&after, &params, j),
         })
         .collect();
     if let Some(d) = &after.diverged {

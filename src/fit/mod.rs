@@ -673,14 +673,7 @@ fn build(
         let ch = rec
             .by_var(var)
             .ok_or_else(|| (key.clone(), format!("the recording has no {var} channel")))?;
-        let w = ch.window(t0, t1);
-        let (times, values): (Vec<f64>, Vec<f64>) = w
-            .times
-            .iter()
-            .zip(&w.values)
-            .filter(|(_, v)| v.is_finite())
-            .map(|(t, v)| (t - t0, *v))
-            .unzip();
+        let (times, values) = window_samples(ch, t0, t1);
         if times.is_empty() {
             return Err((key, format!("{var} has no samples in the window")));
         }
@@ -700,14 +693,7 @@ fn build(
                 format!("the recording has no {} channel", c.channel),
             )
         })?;
-        let w = ch.window(t0, t1);
-        let (times, values): (Vec<f64>, Vec<f64>) = w
-            .times
-            .iter()
-            .zip(&w.values)
-            .filter(|(_, v)| v.is_finite())
-            .map(|(t, v)| (t - t0, *v))
-            .unzip();
+        let (times, values) = window_samples(ch, t0, t1);
         references.push(Reference {
             var: c.channel,
             sigma,
@@ -813,6 +799,17 @@ fn build(
         p0[problem.n_wind() + i] = t.initial.unwrap_or(default) * scale;
     }
     Ok((problem, p0, kin))
+}
+
+/// A channel's valid samples in [t0, t1], with times from t0 (case time).
+fn window_samples(ch: &crate::recording::Channel, t0: f64, t1: f64) -> (Vec<f64>, Vec<f64>) {
+    let w = ch.window(t0, t1);
+    w.times
+        .iter()
+        .zip(&w.values)
+        .filter(|(_, v)| v.is_finite())
+        .map(|(t, v)| (t - t0, *v))
+        .unzip()
 }
 
 /// Runs the fit and assembles the report.

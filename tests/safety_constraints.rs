@@ -137,8 +137,9 @@ fn seed_table_12() -> Vec<(Var, &'static str, &'static str, [Option<f64>; 6], f6
             DEG,
         ),
         (
+            // the seed prints E1; monitored from lift-off (E5): see constraints.toml
             Var::Ias,
-            "E1",
+            "E5",
             "E8",
             [None, s(160.0), s(190.0), s(360.0), s(400.0), s(600.0)],
             KMH,

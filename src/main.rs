@@ -24,7 +24,10 @@ const EXIT_BAD_INPUT: u8 = 2;
     about = "Reconstruct flight accidents from flight-recorder logs and explore their what-if neighborhood",
     long_about = "recon flies a 6-DOF nonlinear model of an aircraft defined as data (cases/aircraft/*.toml), \
 driven by a case file (cases/<name>/case.toml) that gives the initial condition, wind, runway and the \
-scheduled controls. Quantities in files carry their unit (\"100 kt\", \"1500 ft\", \"-8 deg\").\n\n\
+scheduled controls, or by a scenario of events and processes flown by a silicon pilot. `recon import` reads \
+flight recordings, `recon fit` reconstructs a recorded flight (wind and model corrections by inverse dynamics), \
+`recon tree` grows and grades the what-if neighborhood. Quantities in files carry their unit (\"100 kt\", \
+\"1500 ft\", \"-8 deg\").\n\n\
 Exit codes: 0 ok; 1 the run found a problem (e.g. the simulation diverged); 2 bad input or usage."
 )]
 struct Cli {

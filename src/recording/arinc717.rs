@@ -199,21 +199,7 @@ impl Layout {
     }
 
     pub fn parse(text: &str, path: &Path) -> Result<Layout, ImportError> {
-        let mut l: Layout = toml::from_str(text).map_err(|e| {
-            let at = e
-                .span()
-                .map(|s| Position::Row {
-                    row: text[..s.start.min(text.len())].matches('\n').count() as u64 + 1,
-                    column: None,
-                    name: None,
-                })
-                .unwrap_or(Position::File);
-            ImportError::Map {
-                file: path.to_path_buf(),
-                at,
-                message: e.message().to_string(),
-            }
-        })?;
+        let mut l: Layout = super::channel_map::parse_definition(text, path)?;
         l.path = path.to_path_buf();
         l.compile()?;
         Ok(l)

@@ -328,24 +328,7 @@ impl RecorderMap {
 
     /// Parses and validates map text; `path` is used for messages and relative paths.
     pub fn parse(text: &str, path: &Path) -> Result<RecorderMap, ImportError> {
-        let mut map: RecorderMap = toml::from_str(text).map_err(|e| {
-            let at = e
-                .span()
-                .map(|s| {
-                    let line = text[..s.start.min(text.len())].matches('\n').count() as u64 + 1;
-                    Position::Row {
-                        row: line,
-                        column: None,
-                        name: None,
-                    }
-                })
-                .unwrap_or(Position::File);
-            ImportError::Map {
-                file: path.to_path_buf(),
-                at,
-                message: e.message().to_string(),
-            }
-        })?;
+        let mut map: RecorderMap = parse_definition(text, path)?;
         map.path = path.to_path_buf();
         map.resolve()?;
         Ok(map)
@@ -441,6 +424,31 @@ impl RecorderMap {
             .map(Path::to_path_buf)
             .unwrap_or_else(|| PathBuf::from("."))
     }
+}
+
+/// Parses a recorder definition (map or frame layout), with serde's error at its line and column.
+pub(crate) fn parse_definition<T: serde::de::DeserializeOwned>(
+    text: &str,
+    path: &Path,
+) -> Result<T, ImportError> {
+    toml::from_str(text).map_err(|e| {
+        let at = e
+            .span()
+            .map(|s| {
+                let (line, column) = crate::files::line_col(text, s.start);
+                Position::Row {
+                    row: line as u64,
+                    column: Some(column),
+                    name: None,
+                }
+            })
+            .unwrap_or(Position::File);
+        ImportError::Map {
+            file: path.to_path_buf(),
+            at,
+            message: e.message().to_string(),
+        }
+    })
 }
 
 #[cfg(test)]

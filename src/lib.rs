@@ -17,6 +17,7 @@ pub mod files;
 pub mod fit;
 pub mod pilot;
 pub mod recording;
+pub mod report;
 pub mod safety;
 pub mod scenario;
 pub mod simulate;

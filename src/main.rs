@@ -182,6 +182,7 @@ fn fit_cmd(path: &Path, out: Option<PathBuf>) -> anyhow::Result<u8> {
     let dir = out.unwrap_or_else(|| PathBuf::from("reports").join(&case.name));
     let s0 = recon::fit::write(&dir, path, &outcome)
         .with_context(|| format!("writing {}", dir.display()))?;
+    let plots = recon::report::comparison_plots(&outcome.traces, &dir.join("plots"), &case.name)?;
     let r = &outcome.report;
     println!(
         "{}: {} unknowns, {} residuals, {} iterations ({}), {:.1} s",
@@ -203,10 +204,14 @@ fn fit_cmd(path: &Path, out: Option<PathBuf>) -> anyhow::Result<u8> {
     for d in &r.diagnostics {
         println!("  note: {d}");
     }
+    for s in &plots.skipped {
+        println!("  no plot: {s}");
+    }
     println!(
-        "-> {} (fit.json, traces.csv, {})",
+        "-> {} (fit.json, traces.csv, {}, {} plots in plots/)",
         dir.display(),
-        s0.display()
+        s0.display(),
+        plots.files.len()
     );
     Ok(if r.diagnostics.iter().any(|d| d.contains("diverged")) {
         EXIT_PROBLEM

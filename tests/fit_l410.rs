@@ -97,6 +97,46 @@ fn fit_recovers_the_wind_of_an_independent_recording() {
     assert!(cd.value.abs() < 3.0 * cd.sigma + 0.002, "{cd:?}");
     let ab = tune("alpha_bias");
     assert!(ab.value.abs() < 3.0 * ab.sigma + 0.1, "{ab:?}");
+
+    // the comparison plots: one PNG and one SVG per channel, with the samples drawn
+    let dir = std::env::temp_dir().join(format!("recon-plots-{}", std::process::id()));
+    let mut traces = out.traces.clone();
+    traces.push((recon::vars::Var::Mach, vec![0.0], vec![f64::NAN], vec![0.2]));
+    let set = recon::report::comparison_plots(&traces, &dir, "test").unwrap();
+    assert_eq!(set.files.len(), 2 * r.channels.len());
+    assert_eq!(
+        set.skipped.len(),
+        1,
+        "a channel without data is skipped, with a note: {:?}",
+        set.skipped
+    );
+    let png = std::fs::read(dir.join("pressure_altitude.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(
+        png.len() > 20_000,
+        "a 1000x600 plot with 300 samples is not a blank image: {} bytes",
+        png.len()
+    );
+    let svg = std::fs::read_to_string(dir.join("pressure_altitude.svg")).unwrap();
+    let samples = out
+        .traces
+        .iter()
+        .find(|t| t.0 == recon::vars::Var::PressureAlt)
+        .unwrap()
+        .1
+        .len();
+    // each sample is a circle in the upper panel and one in the residual panel
+    assert!(
+        svg.matches("<circle").count() >= 2 * samples,
+        "{} circles for {samples} samples",
+        svg.matches("<circle").count()
+    );
+    assert!(
+        svg.contains("<polyline")
+            && svg.contains("pressure_altitude [ft]")
+            && svg.contains("time [s]")
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

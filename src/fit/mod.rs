@@ -198,6 +198,8 @@ pub struct Reconstruction {
     pub initial: InitialRecord,
     /// Initial controls (the configuration before driving).
     pub controls0: Controls,
+    /// Solver iteration limit (from `[fit] max_iterations`).
+    pub max_iterations: u64,
 }
 
 /// What the record says at the window start.
@@ -777,6 +779,7 @@ fn build(
         tune,
         initial,
         controls0,
+        max_iterations: fit.max_iterations,
     };
     let mut p0 = DVector::zeros(problem.n_params());
     let n = problem.node_times.len();
@@ -825,10 +828,8 @@ pub fn run(case_path: &Path, case: &Case) -> Result<FitOutcome, FileError> {
     }
     let before = problem.simulate(&p0, None);
     let solver = lm::LevenbergMarquardt::new(lower.clone(), upper.clone());
-    let fit_def: FitCaseFile = toml::from_str(&crate::files::read_text(case_path)?)
-        .map_err(|e| FileError::whole(case_path, e.message().to_string()))?;
-    let max_iters = fit_def.fit.map_or(12, |f| f.max_iterations);
-    let result = Executor::new(problem, solver)
+    let max_iters = problem.max_iterations;
+    let mut result = Executor::new(problem, solver)
         .configure(|s| s.param(p0.clone()).max_iters(max_iters))
         .run()
         .map_err(|e| FileError::whole(case_path, format!("the fit failed: {e}")))?;
@@ -843,25 +844,11 @@ pub fn run(case_path: &Path, case: &Case) -> Result<FitOutcome, FileError> {
         .cloned()
         .unwrap_or_else(|| p0.clone());
     let cost_history = result.solver().cost_history.clone();
+    // the executor owns the problem: take it back
     let problem = result
-        .problem()
         .problem
-        .as_ref()
+        .take_problem()
         .ok_or_else(|| FileError::whole(case_path, "the fit lost its problem".to_string()))?;
-    // rebuild: the executor owns the problem; take it back by value
-    let problem = Reconstruction {
-        base: problem.base.clone(),
-        dt_s: problem.dt_s,
-        duration_s: problem.duration_s,
-        drive: problem.drive.clone(),
-        references: problem.references.clone(),
-        node_times: problem.node_times.clone(),
-        axes: problem.axes.clone(),
-        smooth_sigma: problem.smooth_sigma,
-        tune: problem.tune.clone(),
-        initial: problem.initial,
-        controls0: problem.controls0,
-    };
     let after = problem.simulate(&params, None);
     // covariance from the Jacobian at the solution: (JᵀJ)⁻¹ in units of σ²
     let j = problem.jacobian_at(&params);

@@ -209,7 +209,7 @@ impl<'s> Executor<'s> {
                 if let Some(at) = self.procs[k].open_at
                     && t + self.half_step_s >= at
                 {
-                    self.open(k, t, o, state, previous);
+                    self.open(k, t, state, previous);
                     let reason = format!("source event {} recognised", sc.events[p.from].id);
                     self.transition(k, t, ProcessState::Active, &reason);
                 }
@@ -463,7 +463,7 @@ impl<'s> Executor<'s> {
         }
     }
 
-    fn open(&mut self, k: usize, t: f64, _o: &Outputs, state: &StateVec, previous: &Controls) {
+    fn open(&mut self, k: usize, t: f64, state: &StateVec, previous: &Controls) {
         let p = &self.scenario.processes[k];
         let run = &mut self.procs[k];
         run.opened_s = t;

@@ -533,7 +533,6 @@ impl Scenario {
                     }
                 }
             }
-            let _ = i;
         }
         Ok(out)
     }

@@ -130,7 +130,41 @@ pub fn model_of(case: &Case) -> Model {
     env.wind
         .components
         .extend(case.scenario.wind_components.iter().cloned());
-    Model::new(case.aircraft.clone(), mass, env)
+    let mut model = Model::new(case.aircraft.clone(), mass, env);
+    model.tuning = case.tuning;
+    model
+}
+
+/// The state of an airborne aircraft at `pos_ned_m` with this air data (TAS,
+/// α, β), attitude (φ, θ, ψ) and body rates, in the model's wind at t = 0.
+#[allow(clippy::too_many_arguments)]
+pub fn state_from_air_data(
+    model: &Model,
+    pos_ned_m: &Vector3<f64>,
+    tas_m_s: f64,
+    alpha_rad: f64,
+    beta_rad: f64,
+    euler_rad: (f64, f64, f64),
+    rates_rad_s: &Vector3<f64>,
+    spool: [f64; crate::aircraft::MAX_ENGINES],
+) -> StateVec {
+    let (phi, theta, psi) = euler_rad;
+    let r_nb = crate::dynamics::model::ned_from_body(&crate::dynamics::model::quat_from_euler(
+        phi, theta, psi,
+    ));
+    let wind = model.env.wind.sample(0.0, pos_ned_m).velocity_ned;
+    let vel_air = Vector3::new(
+        alpha_rad.cos() * beta_rad.cos(),
+        beta_rad.sin(),
+        alpha_rad.sin() * beta_rad.cos(),
+    ) * tas_m_s;
+    state_from(
+        *pos_ned_m,
+        vel_air + r_nb.transpose() * wind,
+        euler_rad,
+        *rates_rad_s,
+        spool,
+    )
 }
 
 /// Solves the case's initial condition: state, controls, and a summary.
@@ -151,6 +185,8 @@ pub fn initial_state(
             request,
             pitch_rad,
             alpha_rad,
+            beta_rad,
+            rates_rad_s,
         } => {
             let air = model.env.atmosphere.at(request.altitude_msl_m);
             let tas = match request.airspeed {
@@ -162,21 +198,24 @@ pub fn initial_state(
                 request.east_m,
                 model.env.plane.origin.elevation_m - request.altitude_msl_m,
             );
-            let vel_air = Vector3::new(alpha_rad.cos(), 0.0, alpha_rad.sin()) * tas;
             let euler = (request.bank_rad, *pitch_rad, request.heading_rad);
-            let r_nb = crate::dynamics::model::ned_from_body(
-                &crate::dynamics::model::quat_from_euler(euler.0, euler.1, euler.2),
-            );
-            let wind = model.env.wind.sample(0.0, &pos).velocity_ned;
-            let vel = vel_air + r_nb.transpose() * wind;
             let c = request.config;
             let spool = crate::dynamics::model::steady_spool(&c, model.n_engines());
-            let x = state_from(pos, vel, euler, Vector3::zeros(), spool);
+            let x = state_from_air_data(
+                model,
+                &pos,
+                tas,
+                *alpha_rad,
+                *beta_rad,
+                euler,
+                rates_rad_s,
+                spool,
+            );
             let t = Trim {
                 state: x,
                 controls: c,
                 alpha_rad: *alpha_rad,
-                beta_rad: 0.0,
+                beta_rad: *beta_rad,
                 theta_rad: *pitch_rad,
                 phi_rad: request.bank_rad,
                 gamma_rad: *pitch_rad - *alpha_rad,

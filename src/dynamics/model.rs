@@ -288,7 +288,12 @@ impl Model {
         // atmosphere and wind
         let h_msl = self.env.plane.altitude_msl_m(&pos);
         let air = self.env.atmosphere.at(h_msl);
-        let wind = self.env.wind.sample_gated(t, &pos, &u.wind_gates);
+        let vel_ned = r_nb * vel_b;
+        let wind = self
+            .env
+            .wind
+            .sample_gated(t, &pos, &u.wind_gates)
+            .with_path_gradient(&vel_ned);
         let wind_b = r_bn * wind.velocity_ned;
         let vel_air_b = vel_b - wind_b;
 
@@ -449,7 +454,6 @@ impl Model {
 
         // dα/dt from the rate of change of the air-relative velocity:
         // d(v_air)/dt = v̇ + ω × W_b − R_bn (∂W/∂t + ∇W · v_ned)
-        let vel_ned = r_nb * vel_b;
         // (the gradient is exactly zero for a field with no spatial variation)
         let wind_dot_ned = if spatial_gradient {
             wind.time_rate_ned + wind.gradient_ned * vel_ned

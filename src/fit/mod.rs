@@ -20,10 +20,7 @@ pub mod lm;
 use crate::aircraft::Table;
 use crate::dynamics::Simulation;
 use crate::dynamics::atmosphere;
-use crate::dynamics::model::{
-    Controls, Model, Outputs, StateVec, Tuning, ned_from_body, quat_from_euler, state_from,
-    steady_spool,
-};
+use crate::dynamics::model::{Controls, Model, Outputs, StateVec, steady_spool};
 use crate::dynamics::wind::{ProfileArgument, WindComponent};
 use crate::files::FileError;
 use crate::recording::{RecorderMap, Recording};
@@ -71,6 +68,10 @@ pub struct WindDef {
     /// First guess: "kinematic" (the wind triangle where observable) or "zero".
     #[serde(default = "default_guess")]
     pub initial: String,
+    /// "frozen" (default: a steady field flown through, its along-path gradient
+    /// rotates the air mass) or "time" (uniform in space, varying in time).
+    #[serde(default = "default_field")]
+    pub field: WindFieldKind,
 }
 
 fn default_smooth() -> String {
@@ -84,7 +85,9 @@ fn default_guess() -> String {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TuneDef {
-    /// delta_cl, delta_cd, delta_cm, delta_c_roll, delta_c_yaw, thrust_factor, alpha_bias (deg), altitude_bias (ft).
+    /// delta_cl, delta_cd, delta_cm, delta_c_roll, delta_c_yaw, thrust_factor, alpha_bias (deg),
+    /// altitude_bias (ft); initial-state corrections initial_alpha, initial_beta (deg),
+    /// initial_tas (kt), initial_p, initial_q, initial_r (deg/s).
     pub parameter: String,
     pub bounds: [f64; 2],
     #[serde(default)]
@@ -134,6 +137,36 @@ pub enum TuneParam {
     ThrustFactor,
     AlphaBias,
     AltitudeBias,
+    /// Corrections to the initial state taken from the record at the window start.
+    InitialAlpha,
+    InitialBeta,
+    InitialTas,
+    InitialP,
+    InitialQ,
+    InitialR,
+}
+
+/// How the identified wind varies: in time, uniform in space (`Time`), or as a
+/// steady field the aircraft flies through (`Frozen`, Taylor's hypothesis: the
+/// air-mass rotation of the along-path gradient acts on the aircraft).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WindFieldKind {
+    Time,
+    Frozen,
+}
+
+impl WindFieldKind {
+    pub fn argument(self) -> ProfileArgument {
+        match self {
+            WindFieldKind::Time => ProfileArgument::Time,
+            WindFieldKind::Frozen => ProfileArgument::PathTime,
+        }
+    }
+}
+
+fn default_field() -> WindFieldKind {
+    WindFieldKind::Frozen
 }
 
 impl TuneParam {
@@ -147,6 +180,12 @@ impl TuneParam {
             "thrust_factor" => (TuneParam::ThrustFactor, 1.0),
             "alpha_bias" => (TuneParam::AlphaBias, std::f64::consts::PI / 180.0),
             "altitude_bias" => (TuneParam::AltitudeBias, 0.3048),
+            "initial_alpha" => (TuneParam::InitialAlpha, std::f64::consts::PI / 180.0),
+            "initial_beta" => (TuneParam::InitialBeta, std::f64::consts::PI / 180.0),
+            "initial_tas" => (TuneParam::InitialTas, 0.514_444_444_444_444_5),
+            "initial_p" => (TuneParam::InitialP, std::f64::consts::PI / 180.0),
+            "initial_q" => (TuneParam::InitialQ, std::f64::consts::PI / 180.0),
+            "initial_r" => (TuneParam::InitialR, std::f64::consts::PI / 180.0),
             _ => return None,
         })
     }
@@ -160,13 +199,25 @@ impl TuneParam {
             TuneParam::ThrustFactor => "thrust_factor",
             TuneParam::AlphaBias => "alpha_bias",
             TuneParam::AltitudeBias => "altitude_bias",
+            TuneParam::InitialAlpha => "initial_alpha",
+            TuneParam::InitialBeta => "initial_beta",
+            TuneParam::InitialTas => "initial_tas",
+            TuneParam::InitialP => "initial_p",
+            TuneParam::InitialQ => "initial_q",
+            TuneParam::InitialR => "initial_r",
         }
     }
     /// Display unit of the parameter and its SI scale.
     pub fn unit(self) -> (&'static str, f64) {
         match self {
-            TuneParam::AlphaBias => ("deg", std::f64::consts::PI / 180.0),
+            TuneParam::AlphaBias | TuneParam::InitialAlpha | TuneParam::InitialBeta => {
+                ("deg", std::f64::consts::PI / 180.0)
+            }
             TuneParam::AltitudeBias => ("ft", 0.3048),
+            TuneParam::InitialTas => ("kt", 0.514_444_444_444_444_5),
+            TuneParam::InitialP | TuneParam::InitialQ | TuneParam::InitialR => {
+                ("deg/s", std::f64::consts::PI / 180.0)
+            }
             _ => ("1", 1.0),
         }
     }
@@ -200,6 +251,8 @@ pub struct Reconstruction {
     pub controls0: Controls,
     /// Solver iteration limit (from `[fit] max_iterations`).
     pub max_iterations: u64,
+    /// How the identified wind varies in space.
+    pub field: WindFieldKind,
 }
 
 /// What the record says at the window start.
@@ -207,10 +260,25 @@ pub struct Reconstruction {
 pub struct InitialRecord {
     pub altitude_m: f64,
     pub tas_m_s: f64,
+    /// Recorded AoA, or θ − γ with γ from the altitude rate when there is no AoA channel.
     pub alpha_rad: f64,
+    pub alpha_recorded: bool,
     pub theta_rad: f64,
     pub phi_rad: f64,
     pub psi_rad: f64,
+}
+
+/// The initial state of the reconstruction (SI).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InitialState {
+    pub altitude_m: f64,
+    pub tas_m_s: f64,
+    pub alpha_rad: f64,
+    pub beta_rad: f64,
+    /// (φ, θ, ψ).
+    pub euler_rad: (f64, f64, f64),
+    /// Body rates p, q, r.
+    pub rates_rad_s: Vector3<f64>,
 }
 
 /// A saved point of the nominal run: time, state, actual controls, step count.
@@ -252,13 +320,14 @@ impl Reconstruction {
             (table(&comps[0]), table(&comps[1]), table(&comps[2]))
         {
             m.env.wind.components.push(WindComponent::Profile {
-                argument: ProfileArgument::Time,
+                argument: self.field.argument(),
                 north,
                 east,
                 down,
             });
         }
-        let mut tuning = Tuning::default();
+        // the case's own [tuning], with the unknowns in place of its values
+        let mut tuning = self.base.tuning;
         for (i, (param, _, _)) in self.tune.iter().enumerate() {
             let v = p[self.n_wind() + i];
             match param {
@@ -268,7 +337,8 @@ impl Reconstruction {
                 TuneParam::DeltaCRoll => tuning.delta_c_roll = v,
                 TuneParam::DeltaCYaw => tuning.delta_c_yaw = v,
                 TuneParam::ThrustFactor => tuning.thrust_factor = [v; crate::aircraft::MAX_ENGINES],
-                TuneParam::AlphaBias | TuneParam::AltitudeBias => {}
+                // sensor biases and initial-state corrections do not change the model
+                _ => {}
             }
         }
         m.tuning = tuning;
@@ -299,20 +369,43 @@ impl Reconstruction {
         u
     }
 
-    fn initial_state(&self, model: &Model) -> StateVec {
+    /// The state at the window start: the record's, with the sensor bias
+    /// removed and the identified initial-state corrections added.
+    pub fn initial_state_at(&self, p: &DVector<f64>) -> InitialState {
         let r = &self.initial;
-        let pos = Vector3::new(0.0, 0.0, model.env.plane.origin.elevation_m - r.altitude_m);
-        let euler = (r.phi_rad, r.theta_rad, r.psi_rad);
-        let r_nb = ned_from_body(&quat_from_euler(euler.0, euler.1, euler.2));
-        let wind = model.env.wind.sample(0.0, &pos).velocity_ned;
-        let vel_air = Vector3::new(r.alpha_rad.cos(), 0.0, r.alpha_rad.sin()) * r.tas_m_s;
-        let vel = vel_air + r_nb.transpose() * wind;
+        let c = |which| self.bias(p, which);
+        InitialState {
+            altitude_m: r.altitude_m,
+            tas_m_s: r.tas_m_s + c(TuneParam::InitialTas),
+            alpha_rad: r.alpha_rad
+                - if r.alpha_recorded {
+                    c(TuneParam::AlphaBias)
+                } else {
+                    0.0
+                }
+                + c(TuneParam::InitialAlpha),
+            beta_rad: c(TuneParam::InitialBeta),
+            euler_rad: (r.phi_rad, r.theta_rad, r.psi_rad),
+            rates_rad_s: Vector3::new(
+                c(TuneParam::InitialP),
+                c(TuneParam::InitialQ),
+                c(TuneParam::InitialR),
+            ),
+        }
+    }
+
+    fn initial_state(&self, model: &Model, p: &DVector<f64>) -> StateVec {
+        let i = self.initial_state_at(p);
+        let pos = Vector3::new(0.0, 0.0, model.env.plane.origin.elevation_m - i.altitude_m);
         let u0 = self.command(0.0);
-        state_from(
-            pos,
-            vel,
-            euler,
-            Vector3::zeros(),
+        crate::simulate::state_from_air_data(
+            model,
+            &pos,
+            i.tas_m_s,
+            i.alpha_rad,
+            i.beta_rad,
+            i.euler_rad,
+            &i.rates_rad_s,
             steady_spool(&u0, model.n_engines()),
         )
     }
@@ -328,7 +421,7 @@ impl Reconstruction {
                 (s, cp.0)
             }
             None => (
-                Simulation::new(&model, self.initial_state(&model), self.command(0.0), dt),
+                Simulation::new(&model, self.initial_state(&model, p), self.command(0.0), dt),
                 0.0,
             ),
         };
@@ -642,10 +735,35 @@ fn build(
     let cas = need(Var::Cas)?;
     let tas_m_s = atmosphere::tas_from_cas(cas, &atm.at(altitude_m));
     let theta = need(Var::Theta)?;
+    // without an AoA channel: α = θ − γ, γ from the climb rate over the first 4 s
+    // (wings level, no vertical wind; the initial_alpha correction refines it)
+    let recorded_alpha = value_at(Var::Alpha);
+    let alpha_rad = match recorded_alpha {
+        Some(a) => a,
+        None => {
+            let geometric = |t: f64| {
+                rec.by_var(Var::PressureAlt)
+                    .and_then(|c| c.value_at(t))
+                    .map(|hp| {
+                        kinematic::geometric_altitude(
+                            atm,
+                            atmosphere::pressure_at_pressure_altitude(hp),
+                        )
+                    })
+            };
+            let span = 4.0_f64.min(t1 - t0);
+            let climb = match (geometric(t0), geometric(t0 + span)) {
+                (Some(a), Some(b)) if span > 0.0 => (b - a) / span,
+                _ => 0.0,
+            };
+            theta - (climb / tas_m_s.max(1.0)).clamp(-1.0, 1.0).asin()
+        }
+    };
     let initial = InitialRecord {
         altitude_m,
         tas_m_s,
-        alpha_rad: value_at(Var::Alpha).unwrap_or(theta),
+        alpha_rad,
+        alpha_recorded: recorded_alpha.is_some(),
         theta_rad: theta,
         phi_rad: need(Var::Phi)?,
         psi_rad: need(Var::Psi)?,
@@ -780,6 +898,7 @@ fn build(
         initial,
         controls0,
         max_iterations: fit.max_iterations,
+        field: fit.wind.field,
     };
     let mut p0 = DVector::zeros(problem.n_params());
     let n = problem.node_times.len();

@@ -86,6 +86,10 @@ pub struct ExportArgs {
     /// (a continuous 12-bit bitstream, two words in three bytes).
     #[arg(long, value_enum, default_value_t = WordFormatArg::Aligned16)]
     pub word_format: WordFormatArg,
+    /// Sensor errors to add before quantising (a TOML file: seed, then per channel
+    /// `noise` 1σ and `bias` with units), to make a twin-experiment recording.
+    #[arg(long, value_name = "SENSORS")]
+    pub sensors: Option<PathBuf>,
 }
 
 /// `--word-format` values.
@@ -257,7 +261,24 @@ pub fn run_export(args: &ExportArgs) -> anyhow::Result<u8> {
         Ok(f) => f,
         Err(e) => return Ok(report_error(&e)),
     };
-    let report = match export::export_arinc717_file(&flight, &map, word_format, &args.out) {
+    let sensors = match &args.sensors {
+        None => super::sensors::SensorModel::default(),
+        Some(path) => {
+            let channels = match map.resolve() {
+                Ok(c) => c,
+                Err(e) => return Ok(report_error(&e)),
+            };
+            match super::sensors::SensorModel::load(path, &channels) {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return Ok(2);
+                }
+            }
+        }
+    };
+    let report = match export::export_arinc717_file(&flight, &map, word_format, &sensors, &args.out)
+    {
         Ok(r) => r,
         Err(e) => return Ok(report_error(&e)),
     };

@@ -16,6 +16,7 @@
 use super::arinc717::{self, Layout, WordFormat};
 use super::channel_map::ResolvedChannel;
 use super::{Channel, ImportError, Position, RecorderMap, Recording};
+use crate::recording::sensors::SensorModel;
 use crate::units::{self, Unit};
 use std::path::{Path, PathBuf};
 
@@ -180,6 +181,19 @@ pub fn export_arinc717(
     layout: &Layout,
     format: WordFormat,
 ) -> Result<(Vec<u8>, ExportReport), ImportError> {
+    export_arinc717_with_sensors(flight, map, layout, format, &SensorModel::default())
+}
+
+/// Encodes `flight` as a recorder with these sensors would: each recorded
+/// sample is the truth at its word's time plus the sensor's bias and noise,
+/// then quantised by the layout.
+pub fn export_arinc717_with_sensors(
+    flight: &Flight,
+    map: &RecorderMap,
+    layout: &Layout,
+    format: WordFormat,
+    sensors: &SensorModel,
+) -> Result<(Vec<u8>, ExportReport), ImportError> {
     let compiled = layout.compile()?;
     let resolved: Vec<ResolvedChannel> = map.resolve()?;
     let wps = layout.layout.words_per_second as usize;
@@ -255,6 +269,7 @@ pub fn export_arinc717(
                 .push(format!("column '{}' has no values", rc.name));
             continue;
         };
+        let mut sensor = sensors.stream(&rc.name);
         for s in 0..n_sub {
             let k = (s % 4) as u8 + 1;
             if !cp.subframes.contains(&k) {
@@ -267,9 +282,12 @@ pub fn export_arinc717(
             }
             for &w in &cp.words {
                 let t = start + s as f64 + f64::from(w - 1) / wps as f64;
-                let si = ch.value_at(t.clamp(c0, c1)).unwrap_or(f64::NAN);
+                let mut si = ch.value_at(t.clamp(c0, c1)).unwrap_or(f64::NAN);
                 if !si.is_finite() {
                     continue;
+                }
+                if let Some(s) = sensor.as_mut() {
+                    si = s.measure(si);
                 }
                 let eng = rc.from_si(si);
                 let (lo, hi) = p.count_range(cp.total_bits);
@@ -333,10 +351,11 @@ pub fn export_arinc717_file(
     flight: &Flight,
     map: &RecorderMap,
     format: WordFormat,
+    sensors: &SensorModel,
     out: &Path,
 ) -> Result<ExportReport, ImportError> {
     let layout = arinc717::load_layout(map)?;
-    let (bytes, report) = export_arinc717(flight, map, &layout, format)?;
+    let (bytes, report) = export_arinc717_with_sensors(flight, map, &layout, format, sensors)?;
     std::fs::write(out, bytes).map_err(|e| ImportError::io(out, e))?;
     Ok(report)
 }

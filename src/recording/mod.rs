@@ -28,6 +28,7 @@ pub mod mcap;
 #[allow(clippy::module_inception)]
 pub mod recording;
 pub mod ros2msg;
+pub mod sensors;
 
 pub use channel_map::{RecorderMap, ResolvedChannel};
 pub use recording::{

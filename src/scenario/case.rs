@@ -124,6 +124,15 @@ pub struct InitialDef {
     pub pitch: Option<String>,
     #[serde(default)]
     pub alpha: Option<String>,
+    /// Mode "state": sideslip and body rates (default zero).
+    #[serde(default)]
+    pub beta: Option<String>,
+    #[serde(default)]
+    pub p: Option<String>,
+    #[serde(default)]
+    pub q: Option<String>,
+    #[serde(default)]
+    pub r: Option<String>,
     #[serde(default)]
     pub flap: Option<String>,
     /// "up" or "down".
@@ -161,6 +170,26 @@ pub struct WindDef {
     /// Profile: argument "time", "height", "north" or "east", its breakpoints and unit.
     #[serde(default)]
     pub profile: Option<ProfileDef>,
+    /// A downburst (Oseguera–Bowles model, src/dynamics/wind.rs).
+    #[serde(default)]
+    pub microburst: Option<MicroburstDef>,
+}
+
+/// `microburst = { north, east, radius, outflow_depth, boundary_layer, peak_outflow }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MicroburstDef {
+    /// The shaft axis, north and east of the case origin ("2 km", "0 m").
+    pub north: String,
+    pub east: String,
+    /// Radius R of the downdraft shaft.
+    pub radius: String,
+    /// z*: depth of the outflow (typically 200–600 m).
+    pub outflow_depth: String,
+    /// ε: height scale into the boundary layer (typically 20–50 m, below z*).
+    pub boundary_layer: String,
+    /// The strongest radial outflow (at r ≈ 1.12 R near the ground).
+    pub peak_outflow: String,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -308,6 +337,9 @@ pub enum InitialCondition {
         request: crate::dynamics::trim::TrimRequest,
         pitch_rad: f64,
         alpha_rad: f64,
+        beta_rad: f64,
+        /// Body rates p, q, r.
+        rates_rad_s: nalgebra::Vector3<f64>,
     },
 }
 
@@ -546,6 +578,12 @@ impl Case {
                     request: req,
                     pitch_rad: required("initial.pitch", &ini.pitch, Dimension::Angle, "state")?,
                     alpha_rad: required("initial.alpha", &ini.alpha, Dimension::Angle, "state")?,
+                    beta_rad: quantity("initial.beta", &ini.beta, Dimension::Angle)?.unwrap_or(0.0),
+                    rates_rad_s: nalgebra::Vector3::new(
+                        quantity("initial.p", &ini.p, Dimension::AngularRate)?.unwrap_or(0.0),
+                        quantity("initial.q", &ini.q, Dimension::AngularRate)?.unwrap_or(0.0),
+                        quantity("initial.r", &ini.r, Dimension::AngularRate)?.unwrap_or(0.0),
+                    ),
                 }
             }
             other => {
@@ -638,10 +676,40 @@ fn wind_field(defs: &[WindDef]) -> Result<WindField, KeyError> {
     for (k, w) in defs.iter().enumerate() {
         let key = |f: &str| format!("wind[{k}].{f}");
         let q = |f: &str, t: &Option<String>| quantity(&key(f), t, Dimension::Velocity);
+        if let Some(m) = &w.microburst {
+            let get = |f: &str, text: &str, dim: Dimension| {
+                units::parse_quantity_of(text, dim)
+                    .map_err(|e| (key(&format!("microburst.{f}")), e.to_string()))
+            };
+            let radius = get("radius", &m.radius, Dimension::Length)?;
+            let depth = get("outflow_depth", &m.outflow_depth, Dimension::Length)?;
+            let layer = get("boundary_layer", &m.boundary_layer, Dimension::Length)?;
+            let peak = get("peak_outflow", &m.peak_outflow, Dimension::Velocity)?;
+            if !(radius > 0.0 && layer > 0.0 && depth > layer && peak.is_finite()) {
+                return Err((
+                    key("microburst"),
+                    "expected radius > 0 and 0 < boundary_layer < outflow_depth".into(),
+                ));
+            }
+            components.push(WindComponent::Microburst(
+                crate::dynamics::wind::Microburst::with_peak_outflow(
+                    get("north", &m.north, Dimension::Length)?,
+                    get("east", &m.east, Dimension::Length)?,
+                    radius,
+                    depth,
+                    layer,
+                    peak,
+                ),
+            ));
+            continue;
+        }
         if let Some(p) = &w.profile {
             let arg_unit = units::unit(&p.argument_unit)
                 .map_err(|e| (key("profile.argument_unit"), e.to_string()))?;
-            let expected = if p.argument == ProfileArgument::Time {
+            let expected = if matches!(
+                p.argument,
+                ProfileArgument::Time | ProfileArgument::PathTime
+            ) {
                 Dimension::Time
             } else {
                 Dimension::Length

@@ -269,6 +269,24 @@ pub fn run(case: &Case) -> Result<(Flight, RunSummary, RunLog), SimError> {
             .rows
             .push(flight.vars.iter().map(|v| o[*v as usize]).collect());
     };
+    if matches!(case.initial, InitialCondition::State { .. }) {
+        // a given state: the controls stand where the scenario commands them at
+        // t = 0 (e.g. a reconstruction's recorded controls), engines spooled to them
+        let mut probe = executor.clone();
+        let first = probe.command(
+            0.0,
+            &sim.outputs(),
+            &sim.state,
+            &schedule.command(0.0, &u0),
+            &sim.controls,
+            &model,
+        );
+        let spool = crate::dynamics::model::steady_spool(&first, model.n_engines());
+        for (k, s) in spool.iter().enumerate() {
+            sim.state[crate::dynamics::model::ix::SPOOL + k] = *s;
+        }
+        sim = Simulation::new(&model, sim.state, first, case.dt_s);
+    }
     let mut o = sim.outputs();
     record(&o, &mut flight);
     let mut command = sim.controls;

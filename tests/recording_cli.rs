@@ -94,6 +94,7 @@ fn import_out_export_import_chain_keeps_values_within_resolution() {
         recorder: common::recorder("l410-fdr-717.toml"),
         out: raw.clone(),
         word_format: WordFormatArg::Packed12,
+        sensors: None,
     };
     assert_eq!(run_export(&e).unwrap(), 0);
     let map717 = RecorderMap::load(&common::recorder("l410-fdr-717.toml")).unwrap();

@@ -352,7 +352,7 @@ impl Reconstruction {
             .map_or(0.0, |i| p[self.n_wind() + i])
     }
 
-    fn command(&self, t: f64) -> Controls {
+    pub fn command(&self, t: f64) -> Controls {
         let mut u = self.controls0;
         for (c, times, values) in &self.drive {
             let i = times.partition_point(|x| *x <= t);
@@ -1169,53 +1169,178 @@ pub fn write(dir: &Path, case_path: &Path, out: &FitOutcome) -> std::io::Result<
         }
     }
     w.flush()?;
-    // S0: the case with the identified wind as a W profile and the tuning
-    let text = std::fs::read_to_string(case_path)?;
-    let mut s0 = String::new();
-    s0.push_str(&format!(
-        "# Reconstructed scenario S0 written by `recon fit` from {}\n# (identified wind and tuning appended; see fit.json for σ and diagnostics)\n\n",
-        case_path.display()
-    ));
-    // the aircraft path, made absolute so that S0 loads from the report folder
-    let case_dir = case_path.parent().unwrap_or(Path::new("."));
-    for line in text.lines() {
-        let trimmed = line.trim_start();
-        if let Some(rest) = trimmed.strip_prefix("aircraft")
-            && let Some(value) = rest.trim_start().strip_prefix('=')
-            && let Some(rel) = value.trim().split('"').nth(1)
-        {
-            let abs =
-                std::fs::canonicalize(case_dir.join(rel)).unwrap_or_else(|_| case_dir.join(rel));
-            s0.push_str(&format!("aircraft = \"{}\"\n", abs.display()));
-            continue;
-        }
-        s0.push_str(line);
-        s0.push('\n');
-    }
-    let nodes = &out.report.wind_nodes;
-    let list = |f: &dyn Fn(&WindNode) -> f64| {
-        nodes
-            .iter()
-            .map(|n| format!("{:.4}", f(n)))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    s0.push_str("\n# ---- identified by recon fit ----\n[[wind]]\n");
-    s0.push_str(&format!(
-        "profile = {{ argument = \"time\", argument_unit = \"s\", breakpoints = [{}], unit = \"m/s\", north = [{}], east = [{}], down = [{}] }}\n",
-        list(&|n| n.time_s),
-        list(&|n| n.north_m_s),
-        list(&|n| n.east_m_s),
-        list(&|n| n.down_m_s)
-    ));
-    s0.push_str("\n[tuning]\n");
-    for t in &out.report.tuning {
-        s0.push_str(&format!(
-            "{} = {:.6}  # {} ± {:.6} (1σ)\n",
-            t.name, t.value, t.unit, t.sigma
-        ));
-    }
+    let s0 = s0_scenario(case_path, out).map_err(std::io::Error::other)?;
     let path = dir.join("s0.toml");
     std::fs::write(&path, s0)?;
     Ok(path)
+}
+
+/// The reconstructed scenario S0 (seed 001, step 8) as a case file that
+/// `recon simulate` and `recon tree` load: the case with its aircraft path made
+/// absolute, the identified initial state (`mode = "state"`), the recorded
+/// controls as H processes opened at the start, the identified wind as a W
+/// profile in place of the case's own, and the identified model corrections
+/// in `[tuning]`. Simulated, it flies the fitted flight over the window.
+fn s0_scenario(case_path: &Path, out: &FitOutcome) -> Result<String, String> {
+    use toml::{Table, Value};
+    let text = std::fs::read_to_string(case_path).map_err(|e| e.to_string())?;
+    let mut doc: Table = toml::from_str(&text).map_err(|e| e.to_string())?;
+    let prob = &out.problem;
+    let p = &out.params;
+    let case_dir = case_path.parent().unwrap_or(Path::new("."));
+    let num = |x: f64| Value::Float((x * 1e6).round() / 1e6);
+    let q = |x: f64, unit: &str| Value::String(format!("{x} {unit}"));
+    let table = |pairs: Vec<(&str, Value)>| {
+        Value::Table(pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect())
+    };
+    if let Some(Value::Table(case)) = doc.get_mut("case")
+        && let Some(Value::String(rel)) = case.get("aircraft").cloned()
+    {
+        let abs =
+            std::fs::canonicalize(case_dir.join(&rel)).unwrap_or_else(|_| case_dir.join(&rel));
+        case.insert("aircraft".into(), Value::String(abs.display().to_string()));
+    }
+    // the identified initial state, with the case's configuration and mass
+    let i = prob.initial_state_at(p);
+    let mut initial = Table::new();
+    if let Some(Value::Table(old)) = doc.get("initial") {
+        for key in ["fuel_fraction", "gross_mass"] {
+            if let Some(v) = old.get(key) {
+                initial.insert(key.into(), v.clone());
+            }
+        }
+    }
+    let u0 = prob.command(0.0);
+    let (phi, theta, psi) = i.euler_rad;
+    for (k, v) in [
+        ("mode", Value::String("state".into())),
+        ("tas", q(i.tas_m_s, "m/s")),
+        ("altitude", q(i.altitude_m, "m")),
+        ("pitch", q(theta.to_degrees(), "deg")),
+        ("alpha", q(i.alpha_rad.to_degrees(), "deg")),
+        ("beta", q(i.beta_rad.to_degrees(), "deg")),
+        ("bank", q(phi.to_degrees(), "deg")),
+        ("heading", q(psi.to_degrees().rem_euclid(360.0), "deg")),
+        ("p", q(i.rates_rad_s.x.to_degrees(), "deg/s")),
+        ("q", q(i.rates_rad_s.y.to_degrees(), "deg/s")),
+        ("r", q(i.rates_rad_s.z.to_degrees(), "deg/s")),
+        ("flap", q(u0.flap.to_degrees(), "deg")),
+        (
+            "gear",
+            Value::String(if u0.gear > 0.5 { "down" } else { "up" }.into()),
+        ),
+        ("throttle", q(100.0 * u0.throttle[0], "%")),
+    ] {
+        initial.insert(k.into(), v);
+    }
+    doc.insert("initial".into(), Value::Table(initial));
+    // the recorded controls drive the flight as H processes from the start
+    let names: Vec<String> = doc
+        .get("fit")
+        .and_then(|f| f.get("drive"))
+        .and_then(|d| d.as_array())
+        .map(|a| {
+            a.iter()
+                .filter_map(|v| v.as_str().map(String::from))
+                .collect()
+        })
+        .unwrap_or_default();
+    let mut events = vec![table(vec![
+        ("id", Value::String("E0".into())),
+        ("name", Value::String("reconstruction window starts".into())),
+        ("when", Value::String("time >= 0 s".into())),
+    ])];
+    if let Some(Value::Array(old)) = doc.get("events") {
+        events.extend(old.iter().cloned());
+    }
+    doc.insert("events".into(), Value::Array(events));
+    let mut processes: Vec<Value> = Vec::new();
+    for (k, ((c, times, values), name)) in prob.drive.iter().zip(&names).enumerate() {
+        let angle = c.dimension() == Dimension::Angle;
+        let (unit, scale) = if angle {
+            ("deg", 180.0 / std::f64::consts::PI)
+        } else {
+            ("1", 1.0)
+        };
+        processes.push(table(vec![
+            ("kind", Value::String("time_history".into())),
+            ("id", Value::String(format!("H{}", k + 1))),
+            ("name", Value::String(format!("recorded {name}"))),
+            ("from", Value::String("E0".into())),
+            ("variable", Value::String(name.clone())),
+            ("unit", Value::String(unit.into())),
+            ("time_origin", Value::String("case".into())),
+            (
+                "time_s",
+                Value::Array(times.iter().map(|t| num(*t)).collect()),
+            ),
+            (
+                "values",
+                Value::Array(values.iter().map(|v| num(v * scale)).collect()),
+            ),
+        ]));
+    }
+    if let Some(Value::Array(old)) = doc.get("processes") {
+        processes.extend(old.iter().cloned());
+    }
+    doc.insert("processes".into(), Value::Array(processes));
+    // the identified wind replaces the case's
+    let nodes = &out.report.wind_nodes;
+    let col =
+        |f: &dyn Fn(&WindNode) -> f64| Value::Array(nodes.iter().map(|n| num(f(n))).collect());
+    let argument = match prob.field {
+        WindFieldKind::Time => "time",
+        WindFieldKind::Frozen => "path_time",
+    };
+    doc.insert(
+        "wind".into(),
+        Value::Array(vec![table(vec![(
+            "profile",
+            table(vec![
+                ("argument", Value::String(argument.into())),
+                ("argument_unit", Value::String("s".into())),
+                ("breakpoints", col(&|n| n.time_s)),
+                ("unit", Value::String("m/s".into())),
+                ("north", col(&|n| n.north_m_s)),
+                ("east", col(&|n| n.east_m_s)),
+                ("down", col(&|n| n.down_m_s)),
+            ]),
+        )])]),
+    );
+    let mut tuning = match doc.get("tuning") {
+        Some(Value::Table(t)) => t.clone(),
+        _ => Table::new(),
+    };
+    for (k, (param, _, _)) in prob.tune.iter().enumerate() {
+        if param.name().starts_with("initial_") {
+            continue;
+        }
+        let (_, scale) = param.unit();
+        // full precision: small coefficients (ΔCl ~ 1e-5) would lose digits
+        tuning.insert(
+            param.name().into(),
+            Value::Float(p[prob.n_wind() + k] / scale),
+        );
+    }
+    doc.insert("tuning".into(), Value::Table(tuning));
+    // the window's duration and the fit's step; the fit's own sections go
+    let mut output = match doc.get("output") {
+        Some(Value::Table(t)) => t.clone(),
+        _ => Table::new(),
+    };
+    output.insert("duration_s".into(), num(prob.duration_s));
+    output.insert("dt_s".into(), num(prob.dt_s));
+    // every step: the reconstruction at the fit's resolution
+    output.insert("rate_hz".into(), num(1.0 / prob.dt_s));
+    doc.insert("output".into(), Value::Table(output));
+    doc.remove("recording");
+    doc.remove("fit");
+    let body = toml::to_string(&doc).map_err(|e| e.to_string())?;
+    Ok(format!(
+        "# Reconstructed scenario S0 written by `recon fit` from {}:\n\
+         # the identified initial state, the recorded controls as H processes, the\n\
+         # identified wind and model corrections (fit.json has their σ and diagnostics).\n\
+         # Time 0 is the start of the reconstruction window.\n\n{body}",
+        case_path.display()
+    ))
 }

@@ -81,6 +81,7 @@ fn feeds(observer: Option<ControlId>, task: ControlId) -> bool {
 }
 
 /// The scenario executor for one run.
+#[derive(Clone)]
 pub struct Executor<'s> {
     scenario: &'s Scenario,
     events: Vec<EventRun>,

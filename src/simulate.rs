@@ -260,7 +260,7 @@ pub fn run(case: &Case) -> Result<(Flight, RunSummary, RunLog), SimError> {
             o = sim.outputs();
             record(&o, &mut flight);
         } else {
-            o = sim.observe();
+            o = sim.observe_and_keep();
         }
     }
     let wall = started.elapsed().as_secs_f64();

@@ -267,3 +267,170 @@ fn a_stop_event_ends_the_run_and_memorises_variables() {
     let last_t = *flight.column(Var::Time).unwrap().last().unwrap();
     assert!((last_t - 4.0).abs() < 0.011);
 }
+
+/// Per-task control limits and the proportional observer mode are checked like the
+/// rest: the element, its key and the line.
+#[test]
+fn task_limits_and_observer_modes_are_validated() {
+    let task = |extra: &str| {
+        format!(
+            "{EVENTS}[[processes]]\nkind = \"task\"\nid = \"T1\"\nfrom = \"E1\"\ncontrols = [\"throttle\"]\n{extra}\n"
+        )
+    };
+    let cases = [
+        (
+            task("limits = [{ control = \"elevator\", min = \"-5 deg\" }]"),
+            "'elevator' is not one of this task's controls",
+            "processes[0].limits[0].control",
+        ),
+        (
+            task("limits = [{ control = \"throttle\", min = \"7 deg\" }]"),
+            "",
+            "processes[0].limits[0].min",
+        ),
+        (
+            task("limits = [{ control = \"throttle\", max = \"120 %\" }]"),
+            "must lie inside the aircraft's",
+            "processes[0].limits[0].max",
+        ),
+        (
+            task("limits = [{ control = \"throttle\", min = \"50 %\", max = \"20 %\" }]"),
+            "min <= max",
+            "processes[0].limits[0].min",
+        ),
+        (
+            task("limits = [{ control = \"throttle\" }]"),
+            "give min, max or both",
+            "processes[0].limits[0].min",
+        ),
+        (
+            task("limits = [{ control = \"nozzle\", min = \"0 %\" }]"),
+            "unknown control 'nozzle'",
+            "processes[0].limits[0].control",
+        ),
+        (
+            format!(
+                "{}[[processes]]\nkind = \"observer\"\nid = \"O1\"\nfrom = \"E1\"\nobservers = [{{ task = \"T1\", variable = \"ias\", goal = \"100 kt\", gain = 1.0, mode = \"derivative\" }}]\n",
+                task("")
+            ),
+            "unknown variant `derivative`, expected `integral` or `proportional`",
+            "",
+        ),
+    ];
+    for (body, needle, key) in cases {
+        let e = case(&body).unwrap_err();
+        assert!(e.contains(needle), "{e}");
+        assert!(e.contains("case.toml:"), "no file:line in {e}");
+        if !key.is_empty() {
+            assert!(e.contains(&format!("key '{key}'")), "{e}");
+        }
+    }
+}
+
+/// An IAS task asked for 100 kt at 140 kt pulls the levers back as far as it may: with
+/// `min = "7 %"` they stop at idle, exactly; without a limit they go into reverse (the
+/// aircraft's range reaches -100 %).
+#[test]
+fn a_task_limit_keeps_the_levers_at_or_above_idle() {
+    let body = |limits: &str| {
+        format!(
+            "{EVENTS}{}",
+            r#"
+[[processes]]
+kind = "task"
+id = "T8"
+from = "E1"
+controls = ["throttle"]
+update_s = [0.1]
+LIMITS
+
+[[processes]]
+kind = "observer"
+id = "O8"
+from = "E1"
+observers = [{ task = "T8", variable = "ias", goal = "100 kt", gain = -10.0 }]
+"#
+            .replace("LIMITS", limits)
+        )
+    };
+    let limited = case(&body(r#"limits = [{ control = "throttle", min = "7 %", max = "100 %" }]"#))
+        .unwrap();
+    let (f, _, _) = simulate::run(&limited).unwrap();
+    let lever = f.column(Var::Throttle1).unwrap();
+    let lowest = lever.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!((lowest - 0.07).abs() < 1e-12, "lowest lever {lowest}");
+    assert!((lever[lever.len() - 1] - 0.07).abs() < 1e-12);
+    let free = case(&body("")).unwrap();
+    let (f, _, _) = simulate::run(&free).unwrap();
+    let lowest = f
+        .column(Var::Throttle1)
+        .unwrap()
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    assert!(lowest < -0.1, "without the limit the lever reaches {lowest}");
+}
+
+/// The proportional mode: an observer of `time` (goal 0 s) with gain 0.5 deg per s moves
+/// the elevator by 0.5 deg/s x t (u = k ε), not by its integral 0.25 deg/s² x t²
+/// (the integral mode's ∫ k ε dt); the task starts without a jump. The value recorded
+/// at t was commanded one integration step earlier, from the observation before it
+/// (Δo = Δ = 0.05 s), so it is k (t - 0.05 s) to within the 0.01 s step.
+#[test]
+fn a_proportional_observer_adds_k_times_the_error() {
+    let body = |mode: &str| {
+        format!(
+            "{EVENTS}{}",
+            r#"
+[[processes]]
+kind = "task"
+id = "T2"
+from = "E1"
+controls = ["elevator"]
+update_s = [0.05]
+
+[[processes]]
+kind = "observer"
+id = "O2"
+from = "E1"
+observers = [{ task = "T2", variable = "time", goal = "0 s", gain = 0.5, step_s = 0.05, mode = "MODE" }]
+"#
+            .replace("MODE", mode)
+        )
+    };
+    let (f, _, _) = simulate::run(&case(&body("proportional")).unwrap()).unwrap();
+    let e0 = at(&f, Var::Elevator, 0.0).to_degrees();
+    for t in [1.0, 2.0, 4.0] {
+        let de = at(&f, Var::Elevator, t).to_degrees() - e0;
+        assert!((de - 0.5 * (t - 0.05)).abs() < 0.006, "t = {t}: {de} deg");
+    }
+    let (f, _, _) = simulate::run(&case(&body("integral")).unwrap()).unwrap();
+    let de = at(&f, Var::Elevator, 4.0).to_degrees() - at(&f, Var::Elevator, 0.0).to_degrees();
+    // integral: Σ Δ k t_i over the updates, ≈ 0.25 t² = 4 deg at 4 s
+    assert!((de - 0.25 * 16.0).abs() < 0.1, "integral mode: {de} deg");
+}
+
+/// The executor's observation after each step keeps its model evaluation, and the next
+/// step reuses it as its first RK4 stage when the actuated controls have not moved:
+/// the flight must be the same to the last bit as with a fresh evaluation.
+#[test]
+fn reusing_the_observed_derivative_changes_no_bit_of_the_flight() {
+    let c = case(EVENTS).unwrap();
+    let model = simulate::model_of(&c);
+    let (x0, u0, _) = simulate::initial_state(&c, &model).unwrap();
+    let mut a = recon::dynamics::Simulation::new(&model, x0, u0, c.dt_s);
+    let mut b = recon::dynamics::Simulation::new(&model, x0, u0, c.dt_s);
+    for k in 0..600 {
+        // the elevator command changes every third step (held in between, so that
+        // some steps reuse the kept derivative and others cannot)
+        let mut u = u0;
+        u.elevator += 0.01 * ((k / 3) % 5) as f64;
+        a.step(&u).unwrap();
+        b.step(&u).unwrap();
+        let oa = a.observe();
+        let ob = b.observe_and_keep();
+        assert_eq!(oa.map(f64::to_bits), ob.map(f64::to_bits));
+    }
+    assert_eq!(a.state, b.state);
+    assert_eq!(a.controls, b.controls);
+}

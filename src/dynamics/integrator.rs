@@ -55,6 +55,17 @@ pub struct Simulation<'m> {
     start_s: f64,
     /// The guarded variables' limits in SI (looked up once, not per step).
     guard_limits: [(f64, f64); GUARDED.len()],
+    /// The derivative [`Simulation::observe_and_keep`] evaluated, with what it was evaluated at.
+    kept: Option<Kept>,
+}
+
+/// A derivative and the time, state and controls it belongs to.
+#[derive(Debug, Clone)]
+struct Kept {
+    time_s: f64,
+    state: StateVec,
+    controls: Controls,
+    derivative: StateVec,
 }
 
 #[inline]
@@ -132,6 +143,7 @@ impl<'m> Simulation<'m> {
             controls: clamp_controls(&controls, &model.aircraft.controls),
             steps: 0,
             start_s: 0.0,
+            kept: None,
         }
     }
 
@@ -155,7 +167,11 @@ impl<'m> Simulation<'m> {
         let t = self.time_s;
         let x = &self.state;
         let m = self.model;
-        let k1 = m.derivatives(t, x, u, None, None);
+        let k1 = match self.kept.take() {
+            // the derivative observed at this very time, state and controls: the same numbers
+            Some(k) if k.time_s == t && k.state == *x && k.controls == *u => k.derivative,
+            _ => m.derivatives(t, x, u, None, None),
+        };
         let k2 = m.derivatives(t + 0.5 * dt, &(x + k1 * (0.5 * dt)), u, None, None);
         let k3 = m.derivatives(t + 0.5 * dt, &(x + k2 * (0.5 * dt)), u, None, None);
         let k4 = m.derivatives(t + dt, &(x + k3 * dt), u, None, None);
@@ -183,6 +199,24 @@ impl<'m> Simulation<'m> {
     /// All vocabulary variables but latitude and longitude (see [`Model::observe`]).
     pub fn observe(&self) -> Outputs {
         self.model.observe(self.time_s, &self.state, &self.controls)
+    }
+
+    /// [`Simulation::observe`], keeping the derivative the observation evaluates: the
+    /// next step uses it as its first RK4 stage if its actuated controls are the ones
+    /// observed (and time and state have not been changed meanwhile), which saves one
+    /// of the step's model evaluations and gives the same numbers.
+    pub fn observe_and_keep(&mut self) -> Outputs {
+        let mut o = [0.0; super::model::N_VARS];
+        let derivative =
+            self.model
+                .derivatives(self.time_s, &self.state, &self.controls, Some(&mut o), None);
+        self.kept = Some(Kept {
+            time_s: self.time_s,
+            state: self.state,
+            controls: self.controls,
+            derivative,
+        });
+        o
     }
 
     fn check_limits(&self) -> Result<(), Divergence> {

@@ -17,6 +17,17 @@
 //! deg/s of elevator per deg of pitch error); positive k moves the control in
 //! the direction of the error (elevator + is nose down, so a pitch error
 //! θ − θ_G > 0 needs k > 0).
+//!
+//! An elementary observer in the *proportional* mode ([`Action::Proportional`])
+//! has no integral term: its k·ε (control unit per variable unit, e.g. deg of
+//! rudder per deg of sideslip) is added to the task's integrated value instead
+//! of to its rate, u = ∫ Σ kᵢ εᵢ dt + Σ kⱼ εⱼ. It answers at once and leaves no
+//! memory when its error goes away — a pilot pressing a brake pedal as far as
+//! the nose is off the centreline. The task's integrated part starts from the
+//! control's value minus the proportional part, so opening a task never makes
+//! the control jump. A task may limit each of its controls to a range inside
+//! the aircraft's (e.g. power levers ≥ idle); the integrated part is held in
+//! the same range (no wind-up).
 
 use crate::scenario::schedule::ControlId;
 use crate::vars::Var;
@@ -30,6 +41,16 @@ pub enum Goal {
     History(usize),
 }
 
+/// How an elementary observer's error acts on its task's control.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Action {
+    /// k·ε is a control rate (integrated by the task): the seeds' elementary observer.
+    #[default]
+    Integral,
+    /// k·ε is a control offset (no integral term).
+    Proportional,
+}
+
 /// An elementary observer, SI.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ElementaryObserver {
@@ -41,8 +62,10 @@ pub struct ElementaryObserver {
     /// 0: the variable itself; 1: its rate (backward difference over Δo).
     pub rate_order: u8,
     pub goal: Goal,
-    /// Control rate per unit error, SI (e.g. rad/s per rad).
+    /// Control rate (integral action) or control offset (proportional) per unit error,
+    /// SI (e.g. rad/s per rad, or rad per rad).
     pub gain: f64,
+    pub action: Action,
     /// Insensitivity zone thresholds x₁ (off) < x₂ (on), SI.
     pub zone: (f64, f64),
     /// Observation step Δo, s.
@@ -136,28 +159,58 @@ pub struct Task {
     pub controls: Vec<ControlId>,
     /// Update step Δ of each control, s.
     pub update_s: Vec<f64>,
+    /// The range each control is limited to (already intersected with the aircraft's), SI.
+    pub limits: Vec<(f64, f64)>,
 }
 
-/// The run-time state of a task: its own value of each control and the next update time.
+/// The run-time state of a task: its own value of each control, the integrated
+/// part of it, and the next update time.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct TaskRun {
+    /// The value commanded (integrated part + proportional part, within the limits).
     pub values: Vec<f64>,
+    /// The integrated part ∫ Σ kᵢ εᵢ dt.
+    pub integral: Vec<f64>,
     pub next_update_s: Vec<f64>,
     pub synced: bool,
+    /// Per control: the next update sets the integrated part so that the value does not jump.
+    pub bumpless: Vec<bool>,
+}
+
+impl TaskRun {
+    /// Starts the task from the controls' present values.
+    pub fn start(values: Vec<f64>, t_s: f64) -> TaskRun {
+        TaskRun {
+            next_update_s: vec![t_s; values.len()],
+            integral: values.clone(),
+            bumpless: vec![true; values.len()],
+            values,
+            synced: true,
+        }
+    }
 }
 
 impl Task {
-    /// Moves control `k` by Δ · rate when its update is due; returns its value.
+    /// When the update of control `k` is due: adds Δ · `rate` to its integrated part
+    /// and `offset` (the proportional part) on top, within the task's limits.
+    /// Returns its value.
     pub fn update(
         &self,
         run: &mut TaskRun,
         k: usize,
         t_s: f64,
         rate: f64,
+        offset: f64,
         half_step_s: f64,
     ) -> f64 {
         if t_s + half_step_s >= run.next_update_s[k] {
-            run.values[k] += self.update_s[k] * rate;
+            let (lo, hi) = self.limits[k];
+            if run.bumpless[k] {
+                run.integral[k] = run.values[k] - offset;
+                run.bumpless[k] = false;
+            }
+            run.integral[k] = (run.integral[k] + self.update_s[k] * rate).clamp(lo, hi);
+            run.values[k] = (run.integral[k] + offset).clamp(lo, hi);
             run.next_update_s[k] = t_s + self.update_s[k];
         }
         run.values[k]
@@ -176,6 +229,7 @@ mod tests {
             rate_order: 0,
             goal: Goal::Constant(0.0),
             gain: 1.0,
+            action: Action::Integral,
             zone,
             step_s: 0.05,
         }
@@ -229,18 +283,59 @@ mod tests {
         let task = Task {
             controls: vec![ControlId::Elevator],
             update_s: vec![0.1],
+            limits: vec![(-1.0, 1.0)],
         };
-        let mut run = TaskRun {
-            values: vec![0.0],
-            next_update_s: vec![0.0],
-            synced: true,
-        };
+        let mut run = TaskRun::start(vec![0.0], 0.0);
         let mut last = 0.0;
         for k in 0..10 {
-            last = task.update(&mut run, 0, k as f64 * 0.01, 1.0, 0.005);
+            last = task.update(&mut run, 0, k as f64 * 0.01, 1.0, 0.0, 0.005);
         }
         // updates at 0.0 only within 0..0.09 s
         assert!((last - 0.1).abs() < 1e-12);
-        assert!((task.update(&mut run, 0, 0.1, 1.0, 0.005) - 0.2).abs() < 1e-12);
+        assert!((task.update(&mut run, 0, 0.1, 1.0, 0.0, 0.005) - 0.2).abs() < 1e-12);
+    }
+
+    /// Proportional part: added on top of the integrated part, starting bumplessly, and
+    /// gone when its error is; the integrated part keeps only what the rates added.
+    #[test]
+    fn proportional_part_adds_without_memory_and_starts_without_a_jump() {
+        let task = Task {
+            controls: vec![ControlId::BrakeRight],
+            update_s: vec![0.1],
+            limits: vec![(0.0, 1.0)],
+        };
+        let mut run = TaskRun::start(vec![0.3], 0.0);
+        // first update with an offset of 0.2: the value stays 0.3 (integral 0.1)
+        assert!((task.update(&mut run, 0, 0.0, 0.0, 0.2, 0.005) - 0.3).abs() < 1e-12);
+        // offset grows to 0.5: value 0.6
+        assert!((task.update(&mut run, 0, 0.1, 0.0, 0.5, 0.005) - 0.6).abs() < 1e-12);
+        // error gone: back to the integrated part 0.1, plus 0.1 s x 1.0/s of rate
+        assert!((task.update(&mut run, 0, 0.2, 1.0, 0.0, 0.005) - 0.2).abs() < 1e-12);
+    }
+
+    /// Per-task limits: the value and the integrated part stay in the task's range
+    /// (a throttle task held above idle cannot wind up below it).
+    #[test]
+    fn task_limits_bound_the_value_and_the_integrated_part() {
+        let task = Task {
+            controls: vec![ControlId::ThrottleOf(0)],
+            update_s: vec![0.1],
+            limits: vec![(0.07, 1.0)],
+        };
+        let mut run = TaskRun::start(vec![0.5], 0.0);
+        let mut t = 0.0;
+        for _ in 0..100 {
+            task.update(&mut run, 0, t, -1.0, 0.0, 0.005);
+            t += 0.1;
+        }
+        assert!((run.values[0] - 0.07).abs() < 1e-12, "{}", run.values[0]);
+        assert!((run.integral[0] - 0.07).abs() < 1e-12);
+        // one update of +1/s lifts it at once by 0.1 (no wound-up debt to pay back)
+        task.update(&mut run, 0, t, 1.0, 0.0, 0.005);
+        assert!((run.values[0] - 0.17).abs() < 1e-12, "{}", run.values[0]);
+        // a proportional part beyond the limit is clipped, the integrated part is not moved
+        task.update(&mut run, 0, t + 0.1, 0.0, -0.5, 0.005);
+        assert!((run.values[0] - 0.07).abs() < 1e-12);
+        assert!((run.integral[0] - 0.17).abs() < 1e-12);
     }
 }

@@ -11,7 +11,7 @@ use super::schedule::ControlId;
 use crate::dynamics::model::{Controls, Model, Outputs, StateVec, ix};
 use crate::dynamics::wind::{MAX_WIND_GATES, WindGate};
 use crate::dynamics::{Divergence, Simulation};
-use crate::pilot::{Goal, ObserverRun, TaskRun};
+use crate::pilot::{Action, Goal, ObserverRun, TaskRun};
 use crate::vars::Var;
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -412,27 +412,25 @@ impl<'s> Executor<'s> {
             };
             if !self.procs[k].task.synced {
                 let values = task.controls.iter().map(|c| c.get(previous)).collect();
-                self.procs[k].task = TaskRun {
-                    values,
-                    next_update_s: vec![t; task.controls.len()],
-                    synced: true,
-                };
+                self.procs[k].task = TaskRun::start(values, t);
             }
             for (ci, c) in task.controls.iter().enumerate() {
-                let mut rate = 0.0;
+                let (mut rate, mut offset) = (0.0, 0.0);
                 for &(j, m) in &self.feeds[k][ci] {
                     if self.procs[j].state() != ProcessState::Active {
                         continue;
                     }
                     if let Kind::Observer(list) = &sc.processes[j].kind {
-                        rate += list[m].gain * self.procs[j].observers[m].error;
+                        let u = list[m].gain * self.procs[j].observers[m].error;
+                        match list[m].action {
+                            Action::Integral => rate += u,
+                            Action::Proportional => offset += u,
+                        }
                     }
                 }
-                let run = &mut self.procs[k].task;
-                let v = task.update(run, ci, t, rate, self.half_step_s);
-                let clamped = c.limit(limits).clamp(v);
-                run.values[ci] = clamped;
-                c.set(&mut cmd, clamped);
+                // the task's limits lie inside the aircraft's
+                let v = task.update(&mut self.procs[k].task, ci, t, rate, offset, self.half_step_s);
+                c.set(&mut cmd, v);
             }
         }
         cmd.rudder = limits.rudder.clamp(cmd.rudder + yaw_damper);

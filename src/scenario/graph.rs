@@ -7,11 +7,11 @@
 
 use super::criterion::Criterion;
 use super::event::{Event, EventDef};
-use super::process::{ElementaryDef, ProcessDef, ProfileArg};
+use super::process::{ElementaryDef, LimitDef, ObserverModeDef, ProcessDef, ProfileArg};
 use super::schedule::ControlId;
 use crate::aircraft::{Aircraft, Table};
 use crate::dynamics::wind::MAX_WIND_GATES;
-use crate::pilot::{ElementaryObserver, Goal, Task};
+use crate::pilot::{Action, ElementaryObserver, Goal, Task};
 use crate::units::{self, Dimension, Unit};
 use crate::vars::Var;
 use nalgebra::Vector3;
@@ -275,7 +275,12 @@ impl Scenario {
                     if update_s.iter().any(|d| !(d.is_finite() && *d > 0.0)) {
                         return Err((key("update_s"), "update steps must be positive".into()));
                     }
-                    Kind::Task(Task { controls, update_s })
+                    let limits = task_limits(&key("limits"), &t.limits, &controls, aircraft)?;
+                    Kind::Task(Task {
+                        controls,
+                        update_s,
+                        limits,
+                    })
                 }
                 ProcessDef::Observer(o) => {
                     let mut list = Vec::new();
@@ -723,6 +728,9 @@ fn elementary(
         ));
     };
     let control_scale = control_unit_scale(scale_control, aircraft);
+    if !e.gain.is_finite() {
+        return Err((format!("{key}.gain"), "gain must be finite".into()));
+    }
     let gain = e.gain * control_scale / goal_unit.scale;
     Ok(ElementaryObserver {
         task,
@@ -731,9 +739,83 @@ fn elementary(
         rate_order: u8::from(e.rate),
         goal,
         gain,
+        action: match e.mode {
+            ObserverModeDef::Integral => Action::Integral,
+            ObserverModeDef::Proportional => Action::Proportional,
+        },
         zone: (zone[0] * goal_unit.scale, zone[1] * goal_unit.scale),
         step_s: e.step_s,
     })
+}
+
+/// A task's control ranges: the aircraft's, narrowed by the task's `limits`.
+fn task_limits(
+    key: &str,
+    defs: &[LimitDef],
+    controls: &[ControlId],
+    aircraft: &Aircraft,
+) -> Result<Vec<(f64, f64)>, KeyError> {
+    let n_engines = aircraft.engines.len();
+    let mut out: Vec<(f64, f64)> = controls
+        .iter()
+        .map(|c| {
+            let l = c.limit(&aircraft.controls);
+            (l.min, l.max)
+        })
+        .collect();
+    for (j, d) in defs.iter().enumerate() {
+        let key = |f: &str| format!("{key}[{j}].{f}");
+        let named = ControlId::from_name(&d.control, n_engines)
+            .map(|c| c.expand(n_engines))
+            .ok_or_else(|| {
+                (
+                    key("control"),
+                    format!(
+                        "unknown control '{}' (expected one of: {})",
+                        d.control,
+                        ControlId::names()
+                    ),
+                )
+            })?;
+        if !named.iter().all(|c| controls.contains(c)) {
+            return Err((
+                key("control"),
+                format!("'{}' is not one of this task's controls", d.control),
+            ));
+        }
+        let bound = |f: &str, text: &Option<String>| -> Result<Option<f64>, KeyError> {
+            text.as_ref()
+                .map(|t| {
+                    units::parse_quantity_of(t, named[0].dimension())
+                        .map_err(|e| (key(f), e.to_string()))
+                })
+                .transpose()
+        };
+        let (min, max) = (bound("min", &d.min)?, bound("max", &d.max)?);
+        if min.is_none() && max.is_none() {
+            return Err((key("min"), "give min, max or both".into()));
+        }
+        for (k, c) in controls.iter().enumerate().filter(|(_, c)| named.contains(c)) {
+            let (lo, hi) = out[k];
+            let (new_lo, new_hi) = (min.unwrap_or(lo), max.unwrap_or(hi));
+            if new_lo < lo - 1e-12 || new_hi > hi + 1e-12 || new_lo > new_hi {
+                let scale = control_unit_scale(*c, aircraft);
+                return Err((
+                    key(if min.is_some() { "min" } else { "max" }),
+                    format!(
+                        "the range [{:.4}, {:.4}] must lie inside the aircraft's [{:.4}, {:.4}] (in {}) with min <= max",
+                        new_lo / scale,
+                        new_hi / scale,
+                        lo / scale,
+                        hi / scale,
+                        if c.dimension() == Dimension::Angle { "deg" } else if scale == 0.01 { "%" } else { "1" }
+                    ),
+                ));
+            }
+            out[k] = (new_lo, new_hi);
+        }
+    }
+    Ok(out)
 }
 
 /// The dimension of a variable's time rate.

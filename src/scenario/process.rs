@@ -88,7 +88,34 @@ with_common! {
         /// Update step Δ of each control (one value for all), s.
         #[serde(default = "default_update")]
         pub update_s: Vec<f64>,
+        /// Ranges the task keeps its controls in, inside the aircraft's
+        /// (e.g. `{ control = "throttle", min = "7 %" }`: levers at or above idle).
+        #[serde(default)]
+        pub limits: Vec<LimitDef>,
     }
+}
+
+/// A task's limit on one of its controls, with units; either bound may be left out
+/// (the aircraft's bound applies).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitDef {
+    pub control: String,
+    #[serde(default)]
+    pub min: Option<String>,
+    #[serde(default)]
+    pub max: Option<String>,
+}
+
+/// How an elementary observer acts (see [`crate::pilot::Action`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObserverModeDef {
+    /// The gain is a control rate per unit error (the seeds' integral action).
+    #[default]
+    Integral,
+    /// The gain is a control offset per unit error (no integral term).
+    Proportional,
 }
 
 fn default_update() -> Vec<f64> {
@@ -118,8 +145,12 @@ pub struct ElementaryDef {
     pub rate: bool,
     /// Goal with unit ("8 deg", "250 km/h", "-3.5 m/s"), or the id of an H process.
     pub goal: String,
-    /// k, in control display units per second per goal unit (e.g. deg/s per deg).
+    /// k, in control display units per second per goal unit (e.g. deg/s per deg);
+    /// in the proportional mode, control display units per goal unit (deg per deg).
     pub gain: f64,
+    /// "integral" (default) or "proportional".
+    #[serde(default)]
+    pub mode: ObserverModeDef,
     /// Insensitivity zone [x₁, x₂] in the goal's unit (default [0, 0]: always on).
     #[serde(default)]
     pub zone: Option<[f64; 2]>,

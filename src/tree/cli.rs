@@ -189,7 +189,21 @@ pub fn run_tree(args: &TreeArgs) -> anyhow::Result<u8> {
                 return Ok(EXIT_BAD_INPUT);
             }
         };
-        let run = match TreeRun::new(plan, &case, &constraints, &config) {
+        let own;
+        let constraints = match &plan.constraints_path {
+            None => &constraints,
+            Some(p) => match load_constraints(p) {
+                Ok(c) => {
+                    own = c;
+                    &own
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return Ok(EXIT_BAD_INPUT);
+                }
+            },
+        };
+        let run = match TreeRun::new(plan, &case, constraints, &config) {
             Ok(r) => r,
             Err(e) => {
                 eprintln!("error: {e}");

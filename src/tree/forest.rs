@@ -12,6 +12,7 @@
 //! case = "s1-normal-takeoff/case.toml"
 //! hypothesis = "theta_g x gamma_g"
 //! branches = 225                        # optional check: N(F) of Table 13
+//! constraints = "constraints-t1.toml"   # optional: this tree's constraints (default: the forest's)
 //! windows = [{ rows = "theta_g", columns = "gamma_g" }]
 //! rules = ["theta_g >= 15 deg and gamma_g <= -36 deg"]   # optional growth rules
 //! [[trees.factors]]
@@ -63,6 +64,9 @@ struct TreeDef {
     branches: Option<Spanned<usize>>,
     #[serde(default)]
     duration_s: Option<f64>,
+    /// This tree's fuzzy constraints, instead of the forest's (relative to the forest file).
+    #[serde(default)]
+    constraints: Option<String>,
     #[serde(default)]
     rules: Vec<Spanned<String>>,
     #[serde(default)]
@@ -124,6 +128,8 @@ pub struct TreePlan {
     pub rules: Vec<String>,
     pub windows: Vec<WindowSpec>,
     pub duration_s: Option<f64>,
+    /// The tree's own constraint file, if it has one (else the forest's).
+    pub constraints_path: Option<PathBuf>,
     /// The forest file (for errors) and its text.
     forest_path: PathBuf,
     forest_source: std::sync::Arc<str>,
@@ -435,6 +441,7 @@ impl Forest {
                 rules: t.rules.iter().map(|r| r.get_ref().clone()).collect(),
                 windows,
                 duration_s: t.duration_s,
+                constraints_path: t.constraints.as_ref().map(|c| dir.join(c)),
                 forest_path: path.to_path_buf(),
                 forest_source: shared.clone(),
             });

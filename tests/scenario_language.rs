@@ -353,8 +353,10 @@ observers = [{ task = "T8", variable = "ias", goal = "100 kt", gain = -10.0 }]
             .replace("LIMITS", limits)
         )
     };
-    let limited = case(&body(r#"limits = [{ control = "throttle", min = "7 %", max = "100 %" }]"#))
-        .unwrap();
+    let limited = case(&body(
+        r#"limits = [{ control = "throttle", min = "7 %", max = "100 %" }]"#,
+    ))
+    .unwrap();
     let (f, _, _) = simulate::run(&limited).unwrap();
     let lever = f.column(Var::Throttle1).unwrap();
     let lowest = lever.iter().copied().fold(f64::INFINITY, f64::min);
@@ -368,7 +370,10 @@ observers = [{ task = "T8", variable = "ias", goal = "100 kt", gain = -10.0 }]
         .iter()
         .copied()
         .fold(f64::INFINITY, f64::min);
-    assert!(lowest < -0.1, "without the limit the lever reaches {lowest}");
+    assert!(
+        lowest < -0.1,
+        "without the limit the lever reaches {lowest}"
+    );
 }
 
 /// The proportional mode: an observer of `time` (goal 0 s) with gain 0.5 deg per s moves

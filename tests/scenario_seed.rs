@@ -209,3 +209,95 @@ fn s7_landing_and_ground_roll() {
     let (_, br) = range(&f, Var::BrakeLeft, e25, e27);
     assert!(sp > 45.0 * DEG && br > 0.9, "spoiler {sp}, brake {br}");
 }
+
+#[test]
+fn s2_continued_takeoff_with_the_left_engine_out() {
+    let (f, s, _) = fly("cases/seed-000/s2-engine-out-takeoff/case.toml");
+    let (e2, e3, e4, e5) = (at(&s, "E2"), at(&s, "E3"), at(&s, "E4"), at(&s, "E5"));
+    let (e6, e7, e8, end) = (at(&s, "E6"), at(&s, "E7"), at(&s, "E8"), at(&s, "E99"));
+    // Seed 000 S2: E2 (V_EF) between E1 and E3, then as S1.
+    assert!(e2 < e3 && e3 <= e5 && e5 < e6 && e6 < e7 && e7 < e8 && e8 < end);
+    assert!(e3 < e4, "{:?}", s.event_times);
+    // V_EF -> V_R (215 -> 220 km/h): the acceleration just before the failure (a2, from the
+    // recorded IAS) less the thrust engine 1 loses as it spools down (recorded thrust_1,
+    // over the mass), integrated until the 5 km/h are gained, gives the time to expect;
+    // rudder, steering and sideslip drag add to it: flown within -5 %...+30 % of it.
+    let time = col(&f, Var::Time);
+    let (ias, thrust) = (col(&f, Var::Ias), col(&f, Var::Thrust1));
+    let i2 = time.iter().position(|t| *t >= e2 - 1e-9).unwrap();
+    let a2 = (ias[i2] - ias[i2 - 5]) / (time[i2] - time[i2 - 5]);
+    let (mut dv, mut t_pred) = (0.0, 0.0);
+    for i in i2..time.len() - 1 {
+        let dt = time[i + 1] - time[i];
+        dv += (a2 - (thrust[i2] - thrust[i]) / s.mass_kg) * dt;
+        t_pred += dt;
+        if dv >= 5.0 * KMH {
+            break;
+        }
+    }
+    let t_flown = e3 - e2;
+    assert!(
+        (0.95 * t_pred..1.3 * t_pred).contains(&t_flown),
+        "V_EF->V_R {t_flown} s, expected {t_pred} s from a2 = {a2} m/s2"
+    );
+    // On the runway until lift-off: within half a 30 m runway (flown: 0.02 m).
+    let (y0, y1) = range(&f, Var::RunwayY, 0.0, e5);
+    assert!(y0 > -15.0 && y1 < 15.0, "runway_y {y0}..{y1} m");
+    // Climb with positive rate from gear up to 120 m, at a gradient below the validated
+    // one-engine capability (README: best 2.4 m/s, left engine windmilling, clean): flown
+    // 0.6 deg at ~200 km/h, 0.55 m/s.
+    let climb_rate = (value_at(&f, Var::RadioAlt, e7) - value_at(&f, Var::RadioAlt, e6 + 10.0))
+        / (e7 - e6 - 10.0);
+    assert!(
+        (0.2..2.4 * 1.1).contains(&climb_rate),
+        "mean climb {climb_rate} m/s"
+    );
+    let (h0, _) = range(&f, Var::RadioAlt, e6, end);
+    // (flown: 11.4 m at the bottom of the zoom after rotation)
+    assert!(h0 > 8.0, "sank to {h0} m after gear up");
+    let (g0, _) = range(&f, Var::Gear, e6 + 5.0, end);
+    assert!(g0 < 1e-9, "gear up");
+    // Heading held once the engine-out bank is set: drift under 0.1 deg/s from E6 + 20 s
+    // to E7 (flown: 0.05 deg/s), bank within 1.5 deg of O3's 12.5 deg (flown 11.1-13.8).
+    let (p0, p1) = (
+        value_at(&f, Var::Psi, e6 + 20.0),
+        value_at(&f, Var::Psi, e7),
+    );
+    let drift = recon::pilot::wrap_angle(p1 - p0).abs() / (e7 - e6 - 20.0);
+    assert!(drift < 0.1 * DEG, "heading drift {} deg/s", drift / DEG);
+    let (b0, b1) = range(&f, Var::Phi, e6 + 20.0, e7);
+    assert!(b0 > 11.0 * DEG && b1 < 14.0 * DEG, "bank {b0}..{b1}");
+    // The IAS task keeps the live engine's lever within its limits (idle..100 %).
+    let (l0, l1) = range(&f, Var::Throttle2, e8, end);
+    assert!(l0 >= 0.07 - 1e-12 && l1 <= 1.0 + 1e-12, "lever {l0}..{l1}");
+}
+
+#[test]
+fn s6_go_around_in_wind_shear_with_the_left_engine_failing() {
+    let (f, s, log) = fly("cases/seed-000/s6-go-around-engine-out/case.toml");
+    let (e11, e12, e7) = (at(&s, "E11"), at(&s, "E12"), at(&s, "E7"));
+    let (e8, e13, end) = (at(&s, "E8"), at(&s, "E13"), at(&s, "E99"));
+    assert!(e11 < e12 && e12 < e7 && e7 < e8 && e8 <= e13 && e13 < end);
+    // F1 opens at E12 (positive climb), as the seed says.
+    let f1 = log
+        .processes
+        .iter()
+        .find(|p| p.process == "F1" && p.reason.contains("source"))
+        .expect("F1 opened");
+    assert!((f1.time_s - e12).abs() < 0.011, "F1 at {} s", f1.time_s);
+    let (r0, _) = range(&f, Var::Running1, e12 + 0.1, end);
+    assert!(r0 == 0.0, "engine 1 stopped");
+    // E11 as S5: 120 m at 3.5 m/s is 34 s (flown 32.7 s).
+    assert!((28.0..40.0).contains(&e11), "E11 at {e11}");
+    // Through the shear's downdraft after the failure it stays clear of the runway
+    // (flown: 14.6 m minimum) and above the flaps-18 stall (135 km/h; flown 205 km/h).
+    let (h0, _) = range(&f, Var::RadioAlt, e11, end);
+    assert!(h0 > 5.0, "min height {h0} m");
+    let (v0, _) = range(&f, Var::Ias, e11, end);
+    assert!(v0 > 150.0 * KMH, "min ias {} km/h", v0 / KMH);
+    // 120 m from ~15 m at the one-engine 0.6 deg and ~210 km/h (0.6 m/s) is 175 s;
+    // flown 153 s (the shear's headwind at the start helps): 100-250 s.
+    assert!((100.0..250.0).contains(&(e7 - e12)), "E12->E7 {}", e7 - e12);
+    // Safe altitude reached within 90 s of flaps up (flown 57 s).
+    assert!(e13 - e8 < 90.0, "E8->E13 {}", e13 - e8);
+}

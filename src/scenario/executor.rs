@@ -429,7 +429,14 @@ impl<'s> Executor<'s> {
                     }
                 }
                 // the task's limits lie inside the aircraft's
-                let v = task.update(&mut self.procs[k].task, ci, t, rate, offset, self.half_step_s);
+                let v = task.update(
+                    &mut self.procs[k].task,
+                    ci,
+                    t,
+                    rate,
+                    offset,
+                    self.half_step_s,
+                );
                 c.set(&mut cmd, v);
             }
         }

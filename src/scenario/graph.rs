@@ -795,7 +795,11 @@ fn task_limits(
         if min.is_none() && max.is_none() {
             return Err((key("min"), "give min, max or both".into()));
         }
-        for (k, c) in controls.iter().enumerate().filter(|(_, c)| named.contains(c)) {
+        for (k, c) in controls
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| named.contains(c))
+        {
             let (lo, hi) = out[k];
             let (new_lo, new_hi) = (min.unwrap_or(lo), max.unwrap_or(hi));
             if new_lo < lo - 1e-12 || new_hi > hi + 1e-12 || new_lo > new_hi {
@@ -808,7 +812,13 @@ fn task_limits(
                         new_hi / scale,
                         lo / scale,
                         hi / scale,
-                        if c.dimension() == Dimension::Angle { "deg" } else if scale == 0.01 { "%" } else { "1" }
+                        if c.dimension() == Dimension::Angle {
+                            "deg"
+                        } else if scale == 0.01 {
+                            "%"
+                        } else {
+                            "1"
+                        }
                     ),
                 ));
             }

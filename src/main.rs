@@ -74,7 +74,16 @@ enum Command {
         /// Output folder (default: reports/<case name>/)
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Do not write the HTML report at the end (see `recon report`)
+        #[arg(long)]
+        no_report: bool,
     },
+    /// Write the HTML report and plots of a case's results (after `recon fit` or `recon tree`).
+    ///
+    /// Reads reports/<case>/ (fit.json, traces.csv, s0.toml; summary.json and the forest
+    /// store) and writes report.html with plots/ next to it, organised along seed 001's
+    /// analysis steps. Exit code 2 with the step to run first when there are no results.
+    Report(recon::report::ReportArgs),
     /// Validate case and aircraft files without running them.
     ///
     /// Each file is loaded and checked (units, ranges, tables, physical validity);
@@ -111,7 +120,12 @@ fn run(cli: Cli) -> anyhow::Result<u8> {
             rate,
         } => simulate_cmd(&case, out, duration, rate),
         Command::Check { files } => check_cmd(&files),
-        Command::Fit { case, out } => fit_cmd(&case, out),
+        Command::Fit {
+            case,
+            out,
+            no_report,
+        } => fit_cmd(&case, out, no_report),
+        Command::Report(args) => recon::report::run_report(&args),
         Command::Import(args) => recon::recording::cli::run_import(&args),
         Command::Export(args) => recon::recording::cli::run_export(&args),
         Command::Tree(args) => recon::tree::run_tree(&args),
@@ -176,13 +190,12 @@ fn simulate_cmd(
     }
 }
 
-fn fit_cmd(path: &Path, out: Option<PathBuf>) -> anyhow::Result<u8> {
+fn fit_cmd(path: &Path, out: Option<PathBuf>, no_report: bool) -> anyhow::Result<u8> {
     let case = Case::load(path)?;
     let outcome = recon::fit::run(path, &case)?;
     let dir = out.unwrap_or_else(|| PathBuf::from("reports").join(&case.name));
     let s0 = recon::fit::write(&dir, path, &outcome)
         .with_context(|| format!("writing {}", dir.display()))?;
-    let plots = recon::report::comparison_plots(&outcome.traces, &dir.join("plots"), &case.name)?;
     let r = &outcome.report;
     println!(
         "{}: {} unknowns, {} residuals, {} iterations ({}), {:.1} s",
@@ -204,15 +217,14 @@ fn fit_cmd(path: &Path, out: Option<PathBuf>) -> anyhow::Result<u8> {
     for d in &r.diagnostics {
         println!("  note: {d}");
     }
-    for s in &plots.skipped {
-        println!("  no plot: {s}");
-    }
     println!(
-        "-> {} (fit.json, traces.csv, {}, {} plots in plots/)",
+        "-> {} (fit.json, traces.csv, {})",
         dir.display(),
-        s0.display(),
-        plots.files.len()
+        s0.display()
     );
+    if !no_report {
+        recon::report::report_after_fit(path, &dir)?;
+    }
     Ok(if r.diagnostics.iter().any(|d| d.contains("diverged")) {
         EXIT_PROBLEM
     } else {

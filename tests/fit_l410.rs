@@ -102,7 +102,7 @@ fn fit_recovers_the_wind_of_an_independent_recording() {
     let dir = std::env::temp_dir().join(format!("recon-plots-{}", std::process::id()));
     let mut traces = out.traces.clone();
     traces.push((recon::vars::Var::Mach, vec![0.0], vec![f64::NAN], vec![0.2]));
-    let set = recon::report::comparison_plots(&traces, &dir, "test").unwrap();
+    let set = recon::report::comparison_plots(&traces, &[], &dir, "test").unwrap();
     assert_eq!(set.files.len(), 2 * r.channels.len());
     assert_eq!(
         set.skipped.len(),

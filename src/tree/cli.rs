@@ -51,6 +51,9 @@ pub struct TreeArgs {
     /// No progress bar
     #[arg(long)]
     pub quiet: bool,
+    /// Do not write the HTML report and plots at the end (see `recon report`)
+    #[arg(long)]
+    pub no_report: bool,
 }
 
 const EXIT_PROBLEM: u8 = 1;
@@ -283,6 +286,13 @@ pub fn run_tree(args: &TreeArgs) -> anyhow::Result<u8> {
     std::fs::write(out.join("summary.txt"), &text)
         .with_context(|| format!("cannot write {}", out.join("summary.txt").display()))?;
     print!("{text}");
+    drop(store);
+    if !args.no_report
+        && let Err(e) = crate::report::report_after_tree(&args.forest, &store_path, &out)
+    {
+        eprintln!("error: report: {e:#}");
+        return Ok(EXIT_PROBLEM);
+    }
     let problems = summary.trees.iter().any(|t| t.diverged > 0 || t.failed > 0);
     Ok(if problems { EXIT_PROBLEM } else { 0 })
 }

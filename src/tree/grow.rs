@@ -103,6 +103,9 @@ pub struct BranchRecord {
     /// The flight as CSV, when asked for.
     #[serde(default)]
     pub flight_csv: Option<String>,
+    /// The flight path every 0.5 s, for the report's tree drawings.
+    #[serde(default)]
+    pub track: crate::report::Track,
 }
 
 impl BranchRecord {
@@ -126,9 +129,11 @@ pub struct TreeRun {
     pub config: CategoryConfig,
 }
 
-/// Variables the metrics need.
-const METRIC_VARS: [Var; 7] = [
+/// Variables the metrics and the track need.
+const METRIC_VARS: [Var; 9] = [
     Var::Time,
+    Var::North,
+    Var::East,
     Var::HeightAgl,
     Var::Alpha,
     Var::Phi,
@@ -218,6 +223,7 @@ impl TreeRun {
             simulated_s: 0.0,
             wall_s: 0.0,
             flight_csv: None,
+            track: crate::report::Track::default(),
         };
         let (flight, summary, _log) = match simulate::run(&case) {
             Ok(r) => r,
@@ -248,6 +254,7 @@ impl TreeRun {
         record.status = status;
         record.reason = reason;
         record.metrics = metrics(&flight);
+        record.track = crate::report::Track::from_flight(&flight);
         let timed = self.constraints.resolve(|id| {
             record
                 .event_times

@@ -57,7 +57,7 @@ fn colour_widths(img: &Image, y: i32, x: std::ops::Range<i32>) -> Vec<(SafetyCol
 #[test]
 fn flight_spectra_widths_are_the_residence_times() {
     let (_, record) = s1_baseline();
-    assert!(record.integral.runs.len() >= 1 && !record.partial.is_empty());
+    assert!(!record.integral.runs.is_empty() && !record.partial.is_empty());
     let dir = tmp("spectra");
     let figure = FlightSpectra {
         title: "S1 baseline".into(),

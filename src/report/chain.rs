@@ -195,7 +195,7 @@ pub fn chain_svg(
             apex - 3.0,
             escape(&p.id),
             escape(p.letter),
-            escape(&clip(&format!("{} {}", process_type(p.letter), p.name), 34))
+            escape(&clip(&format!("{} {}", process_type(p.letter), p.name), 28))
         );
     }
     // if-event links below the boxes

@@ -323,7 +323,7 @@ pub fn build_report(inputs: &ReportInputs) -> anyhow::Result<ReportOutcome> {
                     t.hypothesis_text.clone(),
                     t.factors
                         .iter()
-                        .map(|fp| factor_text(fp))
+                        .map(factor_text)
                         .collect::<Vec<_>>()
                         .join("; "),
                     t.branch_count().to_string(),

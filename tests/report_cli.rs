@@ -131,6 +131,20 @@ fn readme_main_command_writes_the_report() {
     let again = std::fs::read_to_string(dir.join("report.html")).unwrap();
     let strip = |h: &str| h.split("Command line:").next().unwrap().to_string();
     assert_eq!(strip(&again), strip(&html));
+    // a channel with no recorded data is skipped with a note, not drawn empty
+    let traces = dir.join("traces.csv");
+    let mut csv = std::fs::read_to_string(&traces).unwrap();
+    csv.push_str("mach,-,0,NaN,0.2\nmach,-,1,NaN,0.2\n");
+    std::fs::write(&traces, csv).unwrap();
+    let o = recon(&cwd, &["report", "reports/l410-approach-crosswind"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    assert!(
+        html.contains("no plot for mach: fewer than two recorded samples in the window"),
+        "the skipped channel is noted"
+    );
+    assert!(!dir.join("plots/mach.png").exists());
+    check_links(&dir, &html);
     std::fs::remove_dir_all(&cwd).unwrap();
 }
 

@@ -159,7 +159,8 @@ pub fn print_summary<W: Write>(out: &mut W, rec: &Recording) -> std::io::Result<
     Ok(())
 }
 
-fn fmt_g(v: f64) -> String {
+/// A number with seven significant digits, trailing zeros trimmed (the summary table's format).
+pub fn fmt_g(v: f64) -> String {
     if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e7) {
         format!("{v:.4e}")
     } else {

@@ -24,6 +24,7 @@ use super::html::{Page, num};
 use super::spectra::{FamilyBar, FlightSpectra, SpectrumFamily, WindowFigure, sort_family};
 use super::track::{EnergyFigure, Track, TreeFlight, TreeProjection};
 use super::wind::WindFigure;
+use crate::recording::cli::fmt_g;
 use crate::safety::{CategoryConfig, SafetyCategory, load_constraints};
 use crate::scenario::Case;
 use crate::tree::{Branch, BranchRecord, Combination, Forest, Store, TreePlan, TreeRun, summarize};
@@ -267,7 +268,9 @@ pub fn build_report(inputs: &ReportInputs) -> anyhow::Result<ReportOutcome> {
     let case = match &case_path {
         Some(p) if p.is_file() => {
             prov.add("case", p);
-            Some(Case::load(p)?)
+            let case = Case::load(p)?;
+            prov.add("aircraft", &case.aircraft_path);
+            Some(case)
         }
         _ => None,
     };
@@ -572,8 +575,8 @@ fn source_section(
                         s.span_s
                             .map_or("-".into(), |(a, b)| format!("{a:.3} … {b:.3}")),
                         s.gaps.to_string(),
-                        s.min_max.map_or("-".into(), |(a, _)| format!("{a:.6}")),
-                        s.min_max.map_or("-".into(), |(_, b)| format!("{b:.6}")),
+                        s.min_max.map_or("-".into(), |(a, _)| fmt_g(a)),
+                        s.min_max.map_or("-".into(), |(_, b)| fmt_g(b)),
                     ]
                 })
                 .collect();
@@ -830,6 +833,7 @@ fn tree_sections(
             page,
             out,
             chains,
+            prov,
         )?;
     }
     if !any {
@@ -856,6 +860,7 @@ fn tree_section(
     page: &mut Page,
     out: &mut ReportOutcome,
     chains: &mut usize,
+    prov: &mut Provenance,
 ) -> anyhow::Result<()> {
     let summary = summarize(plan, records);
     page.heading(&format!("Tree {}: {}", plan.id, plan.name));
@@ -919,6 +924,10 @@ fn tree_section(
         .and_then(|case| TreeRun::new(plan, &case, constraints, config).map_err(|e| e.to_string()))
     {
         Ok(run) => {
+            prov.add(
+                &format!("aircraft of {}", plan.id),
+                &run.baseline.aircraft_path,
+            );
             let mut grader = run.grader();
             let record = run.run_branch(
                 &Branch {

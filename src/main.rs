@@ -142,6 +142,8 @@ fn simulate_cmd(
     let dir = out.unwrap_or_else(|| PathBuf::from("reports").join(&case.name));
     simulate::write_outputs(&dir, &flight, &summary, &log)
         .with_context(|| format!("writing {}", dir.display()))?;
+    let rrd = dir.join(format!("{}.rrd", case.name));
+    recon::playback::write_simulation(&rrd, &case, &flight, &log)?;
     println!(
         "{}: {:.1} s simulated in {:.3} s wall ({:.0}x real time), {} samples -> {}",
         case.name,
@@ -151,6 +153,7 @@ fn simulate_cmd(
         flight.rows.len(),
         dir.display()
     );
+    println!("  playback: rerun {}", rrd.display());
     for r in &log.events {
         println!("  {:>8.2} s  {:<5} {}", r.time_s, r.event, r.name);
     }
@@ -183,6 +186,8 @@ fn fit_cmd(path: &Path, out: Option<PathBuf>) -> anyhow::Result<u8> {
     let s0 = recon::fit::write(&dir, path, &outcome)
         .with_context(|| format!("writing {}", dir.display()))?;
     let plots = recon::report::comparison_plots(&outcome.traces, &dir.join("plots"), &case.name)?;
+    let rrd = dir.join(format!("{}.rrd", case.name));
+    recon::playback::write_fit(&rrd, &case, &outcome)?;
     let r = &outcome.report;
     println!(
         "{}: {} unknowns, {} residuals, {} iterations ({}), {:.1} s",
@@ -213,6 +218,7 @@ fn fit_cmd(path: &Path, out: Option<PathBuf>) -> anyhow::Result<u8> {
         s0.display(),
         plots.files.len()
     );
+    println!("  playback: rerun {}", rrd.display());
     Ok(if r.diagnostics.iter().any(|d| d.contains("diverged")) {
         EXIT_PROBLEM
     } else {

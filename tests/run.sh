@@ -4,7 +4,8 @@
 # then runs the whole Rust test suite. Extra arguments go to `cargo test`.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-if ! .venv/bin/python -c "import jsbsim" >/dev/null 2>&1; then
+# an older .venv without rerun is upgraded in place
+if ! .venv/bin/python -c "import jsbsim, rerun" >/dev/null 2>&1 || [ ! -x .venv/bin/rerun ]; then
     echo "tests/run.sh: making .venv (tests/requirements.txt)" >&2
     python3 -m venv .venv
     .venv/bin/pip install --quiet --disable-pip-version-check -r tests/requirements.txt

@@ -317,6 +317,32 @@ impl Reconstruction {
         )
     }
 
+    /// The flight with parameters `p` over the window, recording `vars` every
+    /// 1/`rate_hz` s (as `recon simulate` records a case); a diverging flight
+    /// ends with its last state.
+    pub fn flight(&self, p: &DVector<f64>, vars: &[Var], rate_hz: f64) -> crate::simulate::Flight {
+        let model = self.model_for(p);
+        let dt = self.dt_s;
+        let mut sim = Simulation::new(&model, self.initial_state(&model), self.command(0.0), dt);
+        let every = ((1.0 / (rate_hz * dt)).round() as u64).max(1);
+        let row = |o: &Outputs| vars.iter().map(|v| o[*v as usize]).collect::<Vec<f64>>();
+        let mut rows = vec![row(&sim.outputs())];
+        while sim.time_s < self.duration_s - 1e-9 {
+            let u = self.command(sim.time_s);
+            let failed = sim.step(&u).is_err();
+            if failed || sim.steps() % every == 0 {
+                rows.push(row(&sim.outputs()));
+            }
+            if failed {
+                break;
+            }
+        }
+        crate::simulate::Flight {
+            vars: vars.to_vec(),
+            rows,
+        }
+    }
+
     /// Simulates the window; from a checkpoint when given (residuals before it are `prefix`).
     fn simulate(&self, p: &DVector<f64>, from: Option<(&Checkpoint, &Run)>) -> Run {
         let model = self.model_for(p);
@@ -562,6 +588,8 @@ pub struct FitOutcome {
     pub params: DVector<f64>,
     /// (channel, times, recorded, simulated) in display units.
     pub traces: Vec<Trace>,
+    /// The recording the fit read (all its channels, whole span).
+    pub recording: Recording,
 }
 
 type KeyErr = (String, String);
@@ -1023,6 +1051,7 @@ pub fn run(case_path: &Path, case: &Case) -> Result<FitOutcome, FileError> {
         problem,
         params,
         traces,
+        recording,
     })
 }
 

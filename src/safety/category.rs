@@ -111,6 +111,25 @@ impl SafetyCategory {
     }
 }
 
+impl SafetyCategory {
+    /// The category's colour for plots and playback (sRGB): I green, II-a
+    /// 'salad green', II-b yellow, III 'orange', IV red, V black (seed 000,
+    /// Table 1 and the text after it).
+    pub const fn rgb(self) -> [u8; 3] {
+        match self {
+            SafetyCategory::I => [0, 150, 60],
+            SafetyCategory::IIa => [140, 200, 40],
+            SafetyCategory::IIb => [235, 200, 0],
+            SafetyCategory::III => [245, 130, 20],
+            SafetyCategory::IV => [210, 20, 20],
+            SafetyCategory::V => [0, 0, 0],
+        }
+    }
+
+    /// Grey, for 'uncertain' (no category).
+    pub const GREY_RGB: [u8; 3] = [150, 150, 150];
+}
+
 impl std::fmt::Display for SafetyCategory {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.code())

@@ -159,6 +159,13 @@ pub fn run_tree(args: &TreeArgs) -> anyhow::Result<u8> {
         }
     }
     let mut store = Store::open(&store_path)?;
+    let out = args.out.clone().unwrap_or_else(|| {
+        store_path
+            .parent()
+            .map_or(PathBuf::from("."), |p| p.to_path_buf())
+    });
+    let rrd_path = out.join(format!("{}.rrd", forest.name));
+    let mut playback = crate::playback::TreePlayback::create(&rrd_path)?;
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = args.threads {
         builder = builder.num_threads(n);
@@ -228,6 +235,7 @@ pub fn run_tree(args: &TreeArgs) -> anyhow::Result<u8> {
         grow(&run, &todo, &pool, args.flights, Some(n), |record| {
             simulated_s += record.simulated_s;
             flown += 1;
+            playback.add_branch(&record)?;
             store.put(&record)?;
             bar.inc(1);
             Ok::<(), anyhow::Error>(())
@@ -255,11 +263,7 @@ pub fn run_tree(args: &TreeArgs) -> anyhow::Result<u8> {
             0.0
         },
     };
-    let out = args.out.clone().unwrap_or_else(|| {
-        store_path
-            .parent()
-            .map_or(PathBuf::from("."), |p| p.to_path_buf())
-    });
+    let rrd = playback.finish()?;
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let mut text = String::new();
     for t in &summary.trees {
@@ -283,6 +287,11 @@ pub fn run_tree(args: &TreeArgs) -> anyhow::Result<u8> {
     std::fs::write(out.join("summary.txt"), &text)
         .with_context(|| format!("cannot write {}", out.join("summary.txt").display()))?;
     print!("{text}");
+    println!(
+        "playback: rerun {} ({} branches flown by this run)",
+        rrd.path.display(),
+        rrd.entities.len()
+    );
     let problems = summary.trees.iter().any(|t| t.diverged > 0 || t.failed > 0);
     Ok(if problems { EXIT_PROBLEM } else { 0 })
 }

@@ -103,6 +103,9 @@ pub struct BranchRecord {
     /// The flight as CSV, when asked for.
     #[serde(default)]
     pub flight_csv: Option<String>,
+    /// The branch's thinned path for the playback (not stored).
+    #[serde(skip)]
+    pub trajectory_enu_m: Vec<[f32; 3]>,
 }
 
 impl BranchRecord {
@@ -151,7 +154,8 @@ impl TreeRun {
         let needed = METRIC_VARS
             .iter()
             .copied()
-            .chain(constraints.constraints.iter().map(|c| c.var));
+            .chain(constraints.constraints.iter().map(|c| c.var))
+            .chain(crate::playback::tree::TRAJECTORY_VARS);
         for v in needed {
             if !baseline.outputs.contains(&v) {
                 baseline.outputs.push(v);
@@ -218,6 +222,7 @@ impl TreeRun {
             simulated_s: 0.0,
             wall_s: 0.0,
             flight_csv: None,
+            trajectory_enu_m: Vec::new(),
         };
         let (flight, summary, _log) = match simulate::run(&case) {
             Ok(r) => r,
@@ -248,6 +253,8 @@ impl TreeRun {
         record.status = status;
         record.reason = reason;
         record.metrics = metrics(&flight);
+        record.trajectory_enu_m =
+            crate::playback::trajectory_enu_m(&flight, case.environment.plane.origin.elevation_m);
         let timed = self.constraints.resolve(|id| {
             record
                 .event_times

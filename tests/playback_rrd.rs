@@ -1,0 +1,404 @@
+//! The `.rrd` playback files of `recon simulate`, `recon fit` and `recon tree`
+//! read by the real Rerun tools of the crate's version (the `rerun-sdk==0.36.3`
+//! pip package that tests/run.sh installs next to RECON_PYTHON): `rerun rrd
+//! verify` must accept them, `rerun rrd print` must list the expected entities
+//! with the number of rows derived from the case, and the values read back
+//! through Rerun's own Python reader must match independent references (the
+//! L410 recording's truth, the store's safety categories).
+
+mod common;
+
+use common::repo;
+use recon::safety::SafetyCategory;
+use recon::scenario::case::DEFAULT_OUTPUTS;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The `rerun` CLI next to RECON_PYTHON, or `None` (test skipped) if RECON_PYTHON is unset.
+fn rerun_cli() -> Option<PathBuf> {
+    let Ok(py) = std::env::var("RECON_PYTHON") else {
+        eprintln!(
+            "skipped: RECON_PYTHON is not set (tests/run.sh sets it to .venv/bin/python with rerun-sdk==0.36.3)"
+        );
+        return None;
+    };
+    let cli = Path::new(&py)
+        .parent()
+        .map(|d| d.join("rerun"))
+        .unwrap_or_default();
+    assert!(
+        cli.exists(),
+        "{} not found: tests/run.sh installs rerun-sdk==0.36.3 into the venv of RECON_PYTHON",
+        cli.display()
+    );
+    let _ = Command::new(&cli).args(["analytics", "disable"]).output();
+    Some(cli)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("recon-playback-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn recon(args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_recon"))
+        .current_dir(repo())
+        .args(args)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(
+        out.status.code().is_some_and(|c| c <= 1),
+        "recon {args:?} failed: {stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
+}
+
+/// `rerun rrd verify`: it exits 0 even on garbage, so the text is checked.
+fn verify(cli: &Path, rrd: &Path) {
+    let out = Command::new(cli)
+        .args(["rrd", "verify"])
+        .arg(rrd)
+        .output()
+        .unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        text.contains("1 file verified without error"),
+        "rerun rrd verify {}: {text}",
+        rrd.display()
+    );
+}
+
+/// Rows per (entity, component) from `rerun rrd print` (summed over chunks).
+fn rows(cli: &Path, rrd: &Path) -> BTreeMap<(String, String), usize> {
+    let out = Command::new(cli)
+        .args(["rrd", "print"])
+        .arg(rrd)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "rerun rrd print failed");
+    let mut map = BTreeMap::new();
+    // Chunk(chunk_…) with 3 rows (793 B) - /simulated/cas - data columns: [Scalars:scalars]
+    for line in String::from_utf8_lossy(&out.stdout).lines() {
+        let Some(rest) = line.strip_prefix("Chunk(") else {
+            continue;
+        };
+        let n: usize = rest
+            .split(" with ")
+            .nth(1)
+            .and_then(|s| s.split(' ').next())
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("unexpected line: {line}"));
+        let parts: Vec<&str> = rest.split(" - ").collect();
+        let entity = parts[1].trim().to_string();
+        let cols = parts[2]
+            .trim()
+            .trim_start_matches("data columns: [")
+            .trim_end_matches(']');
+        for c in cols.split(", ") {
+            *map.entry((entity.clone(), c.to_string())).or_insert(0) += n;
+        }
+    }
+    map
+}
+
+fn count(map: &BTreeMap<(String, String), usize>, entity: &str, component: &str) -> usize {
+    map.get(&(entity.to_string(), component.to_string()))
+        .copied()
+        .unwrap_or(0)
+}
+
+/// The first row of `component` of every chunk of `entity`, read by rerun's Python reader.
+fn read_back(rrd: &Path, entity: &str, component: &str) -> Vec<serde_json::Value> {
+    let py = std::env::var("RECON_PYTHON").unwrap();
+    let script = "import json, sys\nimport rerun.experimental as rx\nout = []\nfor c in rx.RrdReader(sys.argv[1]).stream().to_chunks():\n    if c.entity_path == sys.argv[2]:\n        b = c.to_record_batch()\n        if sys.argv[3] in b.schema.names:\n            out.extend(b.column(sys.argv[3]).to_pylist())\nprint(json.dumps(out))\n";
+    let out = Command::new(py)
+        .args(["-c", script])
+        .arg(rrd)
+        .args([entity, component])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// Checked against: the case's output grid (10 s at 20 Hz: 201 samples, the
+/// first at t = 0) and its output list (the default variables).
+#[test]
+fn simulate_writes_an_rrd_that_rerun_reads_with_one_row_per_sample() {
+    let Some(cli) = rerun_cli() else { return };
+    let dir = tmp("simulate");
+    let out = dir.to_str().unwrap();
+    recon(&[
+        "simulate",
+        "cases/commuter-engine-failure/case.toml",
+        "--out",
+        out,
+        "--duration",
+        "10",
+    ]);
+    let rrd = dir.join("commuter-engine-failure.rrd");
+    verify(&cli, &rrd);
+    let map = rows(&cli, &rrd);
+    let samples = 201;
+    for v in DEFAULT_OUTPUTS.iter().filter(|v| v.name() != "time") {
+        let entity = format!("/simulated/{}", v.name());
+        assert_eq!(count(&map, &entity, "Scalars:scalars"), samples, "{entity}");
+    }
+    let scalar_entities = map
+        .keys()
+        .filter(|(e, c)| e.starts_with("/simulated/") && c == "Scalars:scalars")
+        .count();
+    assert_eq!(scalar_entities, DEFAULT_OUTPUTS.len() - 1);
+    assert_eq!(
+        count(&map, "/simulated/aircraft", "Transform3D:translation"),
+        samples
+    );
+    assert_eq!(
+        count(&map, "/simulated/aircraft", "Transform3D:quaternion"),
+        samples
+    );
+    assert_eq!(count(&map, "/simulated/wind", "Arrows3D:vectors"), samples);
+    assert_eq!(
+        count(&map, "/simulated/trajectory", "LineStrips3D:strips"),
+        1
+    );
+    assert_eq!(
+        count(&map, "/simulated/aircraft/shape", "Boxes3D:half_sizes"),
+        1
+    );
+    assert_eq!(count(&map, "/", "ViewCoordinates:xyz"), 1);
+    // no scenario, no events
+    assert_eq!(count(&map, "/events", "TextLog:text"), 0);
+    // the path as read back has one point per sample; the case starts at 2500 ft
+    // above an origin at 120 m MSL, at the origin: ENU (0, 0, 762 − 120 m)
+    let strip = read_back(&rrd, "/simulated/trajectory", "LineStrips3D:strips");
+    let points = strip[0][0].as_array().unwrap();
+    assert_eq!(points.len(), samples);
+    let p0: Vec<f64> = points[0]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(p0[0].abs() < 0.01 && p0[1].abs() < 0.01, "{p0:?}");
+    assert!((p0[2] - (2500.0 * 0.3048 - 120.0)).abs() < 0.5, "{p0:?}");
+}
+
+/// Checked against: the run's own event log (events.csv written beside the .rrd):
+/// one text entry per recognised event, in time order, with its id.
+#[test]
+fn simulate_logs_each_recognised_event_as_a_text_entry() {
+    let Some(cli) = rerun_cli() else { return };
+    let dir = tmp("events");
+    recon(&[
+        "simulate",
+        "cases/seed-000/s1-normal-takeoff/case.toml",
+        "--out",
+        dir.to_str().unwrap(),
+        "--duration",
+        "40",
+    ]);
+    let rrd = dir.join("s1-normal-takeoff.rrd");
+    verify(&cli, &rrd);
+    let events = std::fs::read_to_string(dir.join("events.csv")).unwrap();
+    let ids: Vec<&str> = events
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap())
+        .collect();
+    assert!(ids.len() >= 3, "the takeoff recognises its events: {ids:?}");
+    let map = rows(&cli, &rrd);
+    assert_eq!(count(&map, "/events", "TextLog:text"), ids.len());
+    let texts = read_back(&rrd, "/events", "TextLog:text");
+    let texts: Vec<String> = texts
+        .iter()
+        .map(|t| t.as_array().unwrap()[0].as_str().unwrap().to_string())
+        .collect();
+    for (t, id) in texts.iter().zip(&ids) {
+        assert!(t.starts_with(&format!("{id} ")), "{t} vs {id}");
+    }
+}
+
+fn csv_column(path: &Path, name: &str) -> Vec<(f64, Option<f64>)> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_path(path)
+        .unwrap();
+    let head: Vec<String> = rdr.headers().unwrap().iter().map(str::to_string).collect();
+    let t = head
+        .iter()
+        .position(|h| h == "TIME" || h == "time_s")
+        .unwrap();
+    let c = head.iter().position(|h| h == name).unwrap();
+    rdr.records()
+        .filter_map(|r| {
+            let r = r.unwrap();
+            let time = r[t].parse::<f64>().ok()?;
+            Some((time, r[c].parse::<f64>().ok()))
+        })
+        .collect()
+}
+
+/// Checked against: the recording itself (the CAS and latitude cells of
+/// recorded.csv in the window [0, 75] s), the case's output grid for the
+/// reconstructed flight (75 s at 10 Hz: 751 samples), and the independent
+/// simulator's truth for the recorded path (truth.csv east_m, north_m, h_agl_m
+/// at the recorded position times; the recorder keeps 5 decimals of a degree,
+/// ±0.6 m, and whole feet of pressure altitude, ±0.15 m).
+#[test]
+fn fit_writes_recorded_and_reconstructed_flight_side_by_side() {
+    let Some(cli) = rerun_cli() else { return };
+    let dir = tmp("fit");
+    recon(&[
+        "fit",
+        "cases/l410-approach-crosswind/case.toml",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let rrd = dir.join("l410-approach-crosswind.rrd");
+    verify(&cli, &rrd);
+    let map = rows(&cli, &rrd);
+    let recorded = repo().join("cases/l410-approach-crosswind/recorded.csv");
+    let in_window = |name: &str| {
+        csv_column(&recorded, name)
+            .into_iter()
+            .filter(|(t, v)| (0.0..=75.0).contains(t) && v.is_some())
+            .count()
+    };
+    let cas = in_window("COMPUTED AIRSPEED");
+    assert!(cas > 500, "{cas}");
+    assert_eq!(count(&map, "/recorded/cas", "Scalars:scalars"), cas);
+    let lat = in_window("LATITUDE");
+    assert_eq!(count(&map, "/recorded/latitude", "Scalars:scalars"), lat);
+    assert_eq!(
+        count(&map, "/recorded/pressure_altitude", "Scalars:scalars"),
+        in_window("PRESSURE ALTITUDE")
+    );
+    for v in ["cas", "pressure_altitude", "alpha", "psi", "nz"] {
+        assert_eq!(
+            count(&map, &format!("/simulated/{v}"), "Scalars:scalars"),
+            751,
+            "{v}"
+        );
+    }
+    assert_eq!(
+        count(&map, "/simulated/aircraft", "Transform3D:translation"),
+        751
+    );
+    assert_eq!(count(&map, "/simulated/wind", "Arrows3D:vectors"), 751);
+    assert_eq!(
+        count(&map, "/recorded/trajectory", "LineStrips3D:strips"),
+        1
+    );
+    assert_eq!(
+        count(&map, "/simulated/trajectory", "LineStrips3D:strips"),
+        1
+    );
+    // the recorded path against the truth
+    let lat_times: Vec<f64> = csv_column(&recorded, "LATITUDE")
+        .into_iter()
+        .filter(|(t, v)| (0.0..=75.0).contains(t) && v.is_some())
+        .map(|(t, _)| t)
+        .collect();
+    let truth = repo().join("cases/l410-approach-crosswind/truth.csv");
+    let (east, north, h) = (
+        csv_column(&truth, "east_m"),
+        csv_column(&truth, "north_m"),
+        csv_column(&truth, "h_agl_m"),
+    );
+    let at = |col: &[(f64, Option<f64>)], t: f64| {
+        let k = col.iter().position(|(x, _)| (x - t).abs() < 1e-6).unwrap();
+        col[k].1.unwrap()
+    };
+    let strip = read_back(&rrd, "/recorded/trajectory", "LineStrips3D:strips");
+    let points = strip[0][0].as_array().unwrap();
+    assert_eq!(points.len(), lat_times.len());
+    let (mut worst_h, mut worst_v) = (0.0f64, 0.0f64);
+    for (p, t) in points.iter().zip(&lat_times) {
+        let p: Vec<f64> = p
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        let d_h = (p[0] - at(&east, *t)).hypot(p[1] - at(&north, *t));
+        worst_h = worst_h.max(d_h);
+        worst_v = worst_v.max((p[2] - at(&h, *t)).abs());
+    }
+    eprintln!("recorded path vs truth: horizontal {worst_h:.2} m, vertical {worst_v:.2} m");
+    assert!(worst_h < 2.0, "horizontal {worst_h} m");
+    assert!(worst_v < 3.0, "vertical {worst_v} m");
+}
+
+/// Checked against: the store of the same run (each branch's category, read
+/// back from SQLite) and the seed's colour per category.
+#[test]
+fn tree_branches_are_line_strips_coloured_by_category() {
+    let Some(cli) = rerun_cli() else { return };
+    let dir = tmp("tree");
+    let store = dir.join("forest.sqlite");
+    recon(&[
+        "tree",
+        "cases/seed-000/forest.toml",
+        "--tree",
+        "T1",
+        "--limit",
+        "6",
+        "--quiet",
+        "--store",
+        store.to_str().unwrap(),
+    ]);
+    let rrd = dir.join("seed-000.rrd");
+    verify(&cli, &rrd);
+    let map = rows(&cli, &rrd);
+    let branches = recon::tree::Store::open(&store)
+        .unwrap()
+        .branches("T1")
+        .unwrap();
+    assert_eq!(branches.len(), 6);
+    let tree_entities: Vec<&String> = map
+        .keys()
+        .filter(|(e, _)| e.starts_with("/tree/"))
+        .map(|(e, _)| e)
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
+    assert_eq!(tree_entities.len(), 6, "{tree_entities:?}");
+    for b in &branches {
+        let entity = format!("/tree/T1/{}", b.branch);
+        assert_eq!(count(&map, &entity, "LineStrips3D:strips"), 1, "{entity}");
+        let colors = read_back(&rrd, &entity, "LineStrips3D:colors");
+        let rgba = colors[0][0].as_u64().unwrap() as u32;
+        let expected = b
+            .category
+            .map_or(SafetyCategory::GREY_RGB, SafetyCategory::rgb);
+        assert_eq!(
+            [(rgba >> 24) as u8, (rgba >> 16) as u8, (rgba >> 8) as u8],
+            expected,
+            "{entity} {:?}",
+            b.category
+        );
+        // 120 s (or up to the stop event) thinned to 2 points a second
+        let strip = read_back(&rrd, &entity, "LineStrips3D:strips");
+        let n = strip[0][0].as_array().unwrap().len();
+        let expected_points = (b.simulated_s / 0.5).floor() as usize + 1;
+        assert!(
+            n == expected_points || n == expected_points + 1,
+            "{entity}: {n} points for {} s",
+            b.simulated_s
+        );
+    }
+}

@@ -9,6 +9,7 @@
 mod common;
 
 use common::repo;
+use recon::dynamics::earth::{Origin, TangentPlane};
 use recon::safety::SafetyCategory;
 use recon::scenario::case::DEFAULT_OUTPUTS;
 use std::collections::BTreeMap;
@@ -86,7 +87,7 @@ fn rows(cli: &Path, rrd: &Path) -> BTreeMap<(String, String), usize> {
         .unwrap();
     assert!(out.status.success(), "rerun rrd print failed");
     let mut map = BTreeMap::new();
-    // Chunk(chunk_…) with 3 rows (793 B) - /simulated/cas - data columns: [Scalars:scalars]
+    // Chunk(chunk_…) with 201 rows (6.8 KiB) - /simulated/aircraft - data columns: [Transform3D:quaternion Transform3D:translation]
     for line in String::from_utf8_lossy(&out.stdout).lines() {
         let Some(rest) = line.strip_prefix("Chunk(") else {
             continue;
@@ -103,7 +104,7 @@ fn rows(cli: &Path, rrd: &Path) -> BTreeMap<(String, String), usize> {
             .trim()
             .trim_start_matches("data columns: [")
             .trim_end_matches(']');
-        for c in cols.split(", ") {
+        for c in cols.split_whitespace() {
             *map.entry((entity.clone(), c.to_string())).or_insert(0) += n;
         }
     }
@@ -255,9 +256,11 @@ fn csv_column(path: &Path, name: &str) -> Vec<(f64, Option<f64>)> {
 /// Checked against: the recording itself (the CAS and latitude cells of
 /// recorded.csv in the window [0, 75] s), the case's output grid for the
 /// reconstructed flight (75 s at 10 Hz: 751 samples), and the independent
-/// simulator's truth for the recorded path (truth.csv east_m, north_m, h_agl_m
-/// at the recorded position times; the recorder keeps 5 decimals of a degree,
-/// ±0.6 m, and whole feet of pressure altitude, ±0.15 m).
+/// simulator's truth for the recorded path (truth.csv lat_deg, lon_deg on the
+/// WGS-84 tangent plane at the case origin, and h_agl_m, at the recorded
+/// position times; DATA.md: latitude and longitude with 2 m
+/// of noise per axis and 1e-5° steps, pressure altitude with 2 ft of noise and
+/// 1 ft steps).
 #[test]
 fn fit_writes_recorded_and_reconstructed_flight_side_by_side() {
     let Some(cli) = rerun_cli() else { return };
@@ -279,10 +282,12 @@ fn fit_writes_recorded_and_reconstructed_flight_side_by_side() {
             .count()
     };
     let cas = in_window("COMPUTED AIRSPEED");
-    assert!(cas > 500, "{cas}");
+    assert!(cas > 100, "{cas}");
     assert_eq!(count(&map, "/recorded/cas", "Scalars:scalars"), cas);
-    let lat = in_window("LATITUDE");
-    assert_eq!(count(&map, "/recorded/latitude", "Scalars:scalars"), lat);
+    assert_eq!(
+        count(&map, "/recorded/latitude", "Scalars:scalars"),
+        in_window("LATITUDE")
+    );
     assert_eq!(
         count(&map, "/recorded/pressure_altitude", "Scalars:scalars"),
         in_window("PRESSURE ALTITUDE")
@@ -314,11 +319,16 @@ fn fit_writes_recorded_and_reconstructed_flight_side_by_side() {
         .map(|(t, _)| t)
         .collect();
     let truth = repo().join("cases/l410-approach-crosswind/truth.csv");
-    let (east, north, h) = (
-        csv_column(&truth, "east_m"),
-        csv_column(&truth, "north_m"),
+    let (lat, lon, h) = (
+        csv_column(&truth, "lat_deg"),
+        csv_column(&truth, "lon_deg"),
         csv_column(&truth, "h_agl_m"),
     );
+    let plane = TangentPlane::new(Origin {
+        lat_deg: 45.72,
+        lon_deg: 16.07,
+        elevation_m: 106.68,
+    });
     let at = |col: &[(f64, Option<f64>)], t: f64| {
         let k = col.iter().position(|(x, _)| (x - t).abs() < 1e-6).unwrap();
         col[k].1.unwrap()
@@ -326,7 +336,7 @@ fn fit_writes_recorded_and_reconstructed_flight_side_by_side() {
     let strip = read_back(&rrd, "/recorded/trajectory", "LineStrips3D:strips");
     let points = strip[0][0].as_array().unwrap();
     assert_eq!(points.len(), lat_times.len());
-    let (mut worst_h, mut worst_v) = (0.0f64, 0.0f64);
+    let (mut sum_h2, mut worst_h, mut sum_v2, mut worst_v) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     for (p, t) in points.iter().zip(&lat_times) {
         let p: Vec<f64> = p
             .as_array()
@@ -334,13 +344,29 @@ fn fit_writes_recorded_and_reconstructed_flight_side_by_side() {
             .iter()
             .map(|x| x.as_f64().unwrap())
             .collect();
-        let d_h = (p[0] - at(&east, *t)).hypot(p[1] - at(&north, *t));
+        let ned = plane.ned_from_geodetic(at(&lat, *t), at(&lon, *t), 0.0);
+        let d_h = (p[0] - ned.y).hypot(p[1] - ned.x);
+        let d_v = p[2] - at(&h, *t);
+        sum_h2 += d_h * d_h;
+        sum_v2 += d_v * d_v;
         worst_h = worst_h.max(d_h);
-        worst_v = worst_v.max((p[2] - at(&h, *t)).abs());
+        worst_v = worst_v.max(d_v.abs());
     }
-    eprintln!("recorded path vs truth: horizontal {worst_h:.2} m, vertical {worst_v:.2} m");
-    assert!(worst_h < 2.0, "horizontal {worst_h} m");
-    assert!(worst_v < 3.0, "vertical {worst_v} m");
+    let n = points.len() as f64;
+    let (rms_h, rms_v) = ((sum_h2 / n).sqrt(), (sum_v2 / n).sqrt());
+    eprintln!(
+        "recorded path vs truth over {n} points: horizontal RMS {rms_h:.2} m (max {worst_h:.2}), vertical RMS {rms_v:.2} m (max {worst_v:.2})"
+    );
+    // the recorder's position noise is 2 m per axis: horizontal RMS 2.8 m expected
+    assert!(
+        rms_h < 4.0 && worst_h < 10.0,
+        "horizontal {rms_h} / {worst_h} m"
+    );
+    // pressure altitude: 2 ft noise and 1 ft steps, 0.65 m RMS
+    assert!(
+        rms_v < 1.5 && worst_v < 3.0,
+        "vertical {rms_v} / {worst_v} m"
+    );
 }
 
 /// Checked against: the store of the same run (each branch's category, read

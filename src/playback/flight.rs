@@ -146,12 +146,11 @@ fn log_flight(
         ));
         return Ok(notes);
     };
-    let (t, p): (Vec<f64>, Vec<[f32; 3]>) = times
+    let p: Vec<[f32; 3]> = points
         .iter()
-        .zip(&points)
-        .filter(|(t, p)| t.is_finite() && p.iter().all(|x| x.is_finite()))
-        .map(|(t, p)| (*t, *p))
-        .unzip();
+        .filter(|p| p.iter().all(|x| x.is_finite()))
+        .copied()
+        .collect();
     if p.len() >= 2 {
         rrd.log_static(
             "/simulated/trajectory",

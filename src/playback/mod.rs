@@ -82,7 +82,9 @@ impl Rrd {
             std::fs::create_dir_all(dir)
                 .map_err(|e| fail(format!("cannot create the folder: {e}")))?;
         }
+        // enabled explicitly: a `RERUN=off` in the environment must not leave an empty file
         let stream = RecordingStreamBuilder::new("recon")
+            .enabled(true)
             .save(path)
             .map_err(|e| fail(format!("cannot open for writing: {e}")))?;
         let rrd = Rrd {

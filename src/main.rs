@@ -156,6 +156,8 @@ fn simulate_cmd(
     let dir = out.unwrap_or_else(|| PathBuf::from("reports").join(&case.name));
     simulate::write_outputs(&dir, &flight, &summary, &log)
         .with_context(|| format!("writing {}", dir.display()))?;
+    let rrd = dir.join(format!("{}.rrd", case.name));
+    recon::playback::write_simulation(&rrd, &case, &flight, &log)?;
     println!(
         "{}: {:.1} s simulated in {:.3} s wall ({:.0}x real time), {} samples -> {}",
         case.name,
@@ -165,6 +167,7 @@ fn simulate_cmd(
         flight.rows.len(),
         dir.display()
     );
+    println!("  playback: rerun {}", rrd.display());
     for r in &log.events {
         println!("  {:>8.2} s  {:<5} {}", r.time_s, r.event, r.name);
     }
@@ -196,6 +199,8 @@ fn fit_cmd(path: &Path, out: Option<PathBuf>, no_report: bool) -> anyhow::Result
     let dir = out.unwrap_or_else(|| PathBuf::from("reports").join(&case.name));
     let s0 = recon::fit::write(&dir, path, &outcome)
         .with_context(|| format!("writing {}", dir.display()))?;
+    let rrd = dir.join(format!("{}.rrd", case.name));
+    recon::playback::write_fit(&rrd, &case, &outcome)?;
     let r = &outcome.report;
     println!(
         "{}: {} unknowns, {} residuals, {} iterations ({}), {:.1} s",
@@ -222,6 +227,7 @@ fn fit_cmd(path: &Path, out: Option<PathBuf>, no_report: bool) -> anyhow::Result
         dir.display(),
         s0.display()
     );
+    println!("  playback: rerun {}", rrd.display());
     if !no_report {
         recon::report::report_after_fit(path, &dir)?;
     }

@@ -106,6 +106,9 @@ pub struct BranchRecord {
     /// The flight path every 0.5 s, for the report's tree drawings.
     #[serde(default)]
     pub track: crate::report::Track,
+    /// The branch's thinned path for the playback (not stored).
+    #[serde(skip)]
+    pub trajectory_enu_m: Vec<[f32; 3]>,
 }
 
 impl BranchRecord {
@@ -156,7 +159,8 @@ impl TreeRun {
         let needed = METRIC_VARS
             .iter()
             .copied()
-            .chain(constraints.constraints.iter().map(|c| c.var));
+            .chain(constraints.constraints.iter().map(|c| c.var))
+            .chain(crate::playback::tree::TRAJECTORY_VARS);
         for v in needed {
             if !baseline.outputs.contains(&v) {
                 baseline.outputs.push(v);
@@ -224,6 +228,7 @@ impl TreeRun {
             wall_s: 0.0,
             flight_csv: None,
             track: crate::report::Track::default(),
+            trajectory_enu_m: Vec::new(),
         };
         let (flight, summary, _log) = match simulate::run(&case) {
             Ok(r) => r,
@@ -255,6 +260,8 @@ impl TreeRun {
         record.reason = reason;
         record.metrics = metrics(&flight);
         record.track = crate::report::Track::from_flight(&flight);
+        record.trajectory_enu_m =
+            crate::playback::trajectory_enu_m(&flight, case.environment.plane.origin.elevation_m);
         let timed = self.constraints.resolve(|id| {
             record
                 .event_times

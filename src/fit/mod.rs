@@ -416,7 +416,7 @@ impl Reconstruction {
     pub fn flight(&self, p: &DVector<f64>, vars: &[Var], rate_hz: f64) -> crate::simulate::Flight {
         let model = self.model_for(p);
         let dt = self.dt_s;
-        let mut sim = Simulation::new(&model, self.initial_state(&model), self.command(0.0), dt);
+        let mut sim = Simulation::new(&model, self.initial_state(&model, p), self.command(0.0), dt);
         let every = ((1.0 / (rate_hz * dt)).round() as u64).max(1);
         let row = |o: &Outputs| vars.iter().map(|v| o[*v as usize]).collect::<Vec<f64>>();
         let mut rows = vec![row(&sim.outputs())];

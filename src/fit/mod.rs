@@ -1366,9 +1366,9 @@ fn s0_scenario(case_path: &Path, out: &FitOutcome) -> Result<String, String> {
     doc.remove("fit");
     let body = toml::to_string(&doc).map_err(|e| e.to_string())?;
     Ok(format!(
-        "# Reconstructed scenario S0 written by `recon fit` from {}:\n\
-         # the identified initial state, the recorded controls as H processes, the\n\
-         # identified wind and model corrections (fit.json has their σ and diagnostics).\n\
+        "# Reconstructed scenario S0 written by `recon fit` from {}\n\
+         # (the identified initial state, the recorded controls as H processes, the\n\
+         # identified wind and model corrections; fit.json has their σ and diagnostics).\n\
          # Time 0 is the start of the reconstruction window.\n\n{body}",
         case_path.display()
     ))

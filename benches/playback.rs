@@ -76,6 +76,7 @@ fn branch(k: usize) -> BranchRecord {
         simulated_s: 120.0,
         wall_s: 0.0,
         flight_csv: None,
+        track: Default::default(),
         trajectory_enu_m,
     }
 }

@@ -423,7 +423,7 @@ impl Reconstruction {
         while sim.time_s < self.duration_s - 1e-9 {
             let u = self.command(sim.time_s);
             let failed = sim.step(&u).is_err();
-            if failed || sim.steps() % every == 0 {
+            if failed || sim.steps().is_multiple_of(every) {
                 rows.push(row(&sim.outputs()));
             }
             if failed {

@@ -17,6 +17,9 @@ use crate::simulate::{Flight, RunLog};
 use crate::vars::Var;
 use std::path::Path;
 
+/// Times with two per-sample columns (e.g. positions and rotations).
+type TimedPairs<A, B> = (Vec<f64>, (Vec<A>, Vec<B>));
+
 /// Writes the `.rrd` of a simulated run: its variables under `/simulated/…`,
 /// its path, pose and wind, its events and process transitions.
 pub fn write_simulation(
@@ -161,7 +164,7 @@ fn log_flight(
     }
     let col = |v: Var| flight.column(v);
     if let (Some(phi), Some(theta), Some(psi)) = (col(Var::Phi), col(Var::Theta), col(Var::Psi)) {
-        let (tt, (tr, q)): (Vec<f64>, (Vec<[f32; 3]>, Vec<[f32; 4]>)) = (0..flight.rows.len())
+        let (tt, (tr, q)): TimedPairs<[f32; 3], [f32; 4]> = (0..flight.rows.len())
             .filter(|k| {
                 times[*k].is_finite()
                     && points[*k].iter().all(|x| x.is_finite())
@@ -200,9 +203,7 @@ fn log_flight(
     if let (Some(wn), Some(we), Some(wd)) =
         (col(Var::WindNorth), col(Var::WindEast), col(Var::WindDown))
     {
-        let (tt, (origins, vectors)): (Vec<f64>, (Vec<[f32; 3]>, Vec<[f32; 3]>)) = (0..flight
-            .rows
-            .len())
+        let (tt, (origins, vectors)): TimedPairs<[f32; 3], [f32; 3]> = (0..flight.rows.len())
             .map(|k| {
                 let w = enu_vector_from_ned(wn[k], we[k], wd[k]);
                 let s = WIND_ARROW_S as f32;

@@ -185,6 +185,24 @@ fn fit_setup_errors_say_what_is_missing() {
             ),
             "cannot be driven",
         ),
+        (
+            (
+                "wind = {",
+                "goal = [{ channel = \"cas\", control = \"aileron\", gain = -1.0 }]\nwind = {",
+            ),
+            "expected phi, theta or psi",
+        ),
+        (
+            (
+                "wind = {",
+                "goal = [{ channel = \"phi\", control = \"flap\", gain = -1.0 }]\nwind = {",
+            ),
+            "expected elevator, aileron or rudder",
+        ),
+        (
+            ("initial = \"kinematic\", field = \"time\"", "field = \"space\""),
+            "expected `time` or `frozen`",
+        ),
     ] {
         let path = dir.join("case.toml");
         std::fs::write(&path, text.replace(edit.0, edit.1)).unwrap();

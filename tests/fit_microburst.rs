@@ -140,16 +140,16 @@ fn fit_recovers_the_microburst_and_the_offsets_and_s0_flies_the_fit() {
     }
     let krms = kse.map(|s| (s / kcount).sqrt());
     println!("wind RMS against the truth: fit {rms:.3?} m/s, wind triangle {krms:.3?} m/s");
-    // measured: fit 0.47 / 0.60 / 0.17, triangle 0.18 / 0.15 / 0.78 m/s (north, east, down).
+    // measured: fit 0.37 / 0.38 / 0.15, triangle 0.18 / 0.15 / 0.78 m/s (north, east, down).
     // Vertical: the issue's bar (≤ 0.25 m/s) and better than the triangle, which the AoA
     // vane bias spoils. Horizontal: the issue asks ≤ 0.2 m/s; the time-node wind with the
     // frozen-field gradient lacks the cross-path gradients of the downburst (the roll of
-    // the air mass, ∂w/∂y, off the shaft axis), so ≤ 0.7 m/s is what is held here.
+    // the air mass, ∂w/∂y, off the shaft axis), so ≤ 0.5 m/s is what is held here.
     assert!(
         rms[2] < 0.25 && rms[2] < krms[2],
         "vertical {rms:?} vs {krms:?}"
     );
-    assert!(rms[0] < 0.7 && rms[1] < 0.7, "horizontal {rms:?}");
+    assert!(rms[0] < 0.5 && rms[1] < 0.5, "horizontal {rms:?}");
 
     // the record is fitted: altitude ≤ 3 m (9.8 ft), CAS ≤ 1 m/s (1.94 kt), pitch ≤ 0.5°
     let ch = |name: &str| r.channels.iter().find(|c| c.channel == name).unwrap();

@@ -20,7 +20,7 @@ pub mod lm;
 use crate::aircraft::Table;
 use crate::dynamics::Simulation;
 use crate::dynamics::atmosphere;
-use crate::dynamics::model::{Controls, Model, Outputs, StateVec, steady_spool};
+use crate::dynamics::model::{Controls, Model, Outputs, StateVec, ix, ned_from_body, steady_spool};
 use crate::dynamics::wind::{ProfileArgument, WindComponent};
 use crate::files::FileError;
 use crate::recording::{RecorderMap, Recording};
@@ -53,6 +53,39 @@ pub struct CompareDef {
     pub channel: Var,
     /// σ with unit ("2 ft", "1 kt").
     pub sigma: String,
+}
+
+/// A recorded attitude as the goal of a proportional perceptual-motor loop
+/// (the silicon pilot's observer with an H-process goal, seed 001 frames (10)
+/// and (17)): the control gets, on top of its recorded (or configured) value,
+/// Δu = gain·(x − x_rec(t)) + rate_gain·ω, with ω the body rate about the
+/// channel's axis (p for phi, q for theta, r for psi). Open-loop roll and
+/// heading integrate every small error of a recorded surface position; the
+/// loop holds the flight on the recorded attitude as the pilot did.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GoalDef {
+    /// phi, theta or psi.
+    pub channel: Var,
+    /// The control the loop moves (aileron, elevator, rudder).
+    pub control: String,
+    /// Control per unit error (rad/rad; sign as in the scenario observers).
+    pub gain: f64,
+    /// Control per unit body rate (rad per rad/s).
+    #[serde(default)]
+    pub rate_gain: f64,
+}
+
+/// A validated goal loop.
+#[derive(Debug, Clone)]
+pub struct Goal {
+    pub var: Var,
+    pub control: ControlId,
+    pub gain: f64,
+    pub rate_gain: f64,
+    /// The recorded attitude (case time, SI).
+    pub times: Vec<f64>,
+    pub values: Vec<f64>,
 }
 
 /// The wind unknowns.
@@ -101,6 +134,9 @@ pub struct FitDef {
     /// Recorded controls that drive the model (elevator, aileron, rudder, throttle_1, throttle_2, flap, gear).
     pub drive: Vec<String>,
     pub compare: Vec<CompareDef>,
+    /// Recorded attitudes the silicon pilot tracks (seed 001: H processes as observer goals).
+    #[serde(default)]
+    pub goal: Vec<GoalDef>,
     pub wind: WindDef,
     #[serde(default)]
     pub tune: Vec<TuneDef>,
@@ -239,6 +275,8 @@ pub struct Reconstruction {
     pub duration_s: f64,
     /// Driving control histories: control, times (case time), SI values.
     pub drive: Vec<(ControlId, Vec<f64>, Vec<f64>)>,
+    /// Recorded attitudes tracked by the pilot loop.
+    pub goals: Vec<Goal>,
     pub references: Vec<Reference>,
     /// Wind node times and which NED axes are unknown.
     pub node_times: Vec<f64>,
@@ -369,6 +407,53 @@ impl Reconstruction {
         u
     }
 
+    /// The command at `t` in state `x`: the recorded controls plus the pilot
+    /// loops on the recorded attitudes.
+    pub fn command_at(&self, t: f64, x: &StateVec) -> Controls {
+        let mut u = self.command(t);
+        if self.goals.is_empty() {
+            return u;
+        }
+        let q = [
+            x[ix::QUAT],
+            x[ix::QUAT + 1],
+            x[ix::QUAT + 2],
+            x[ix::QUAT + 3],
+        ];
+        let (phi, theta, psi) = crate::dynamics::model::euler_from_dcm(&ned_from_body(&q));
+        for g in &self.goals {
+            let (value, rate) = match g.var {
+                Var::Phi => (phi, x[ix::RATES]),
+                Var::Theta => (theta, x[ix::RATES + 1]),
+                _ => (psi, x[ix::RATES + 2]),
+            };
+            let i = g
+                .times
+                .partition_point(|s| *s <= t)
+                .clamp(1, g.times.len().max(2) - 1);
+            let goal = if g.times.len() < 2 {
+                g.values.first().copied().unwrap_or(value)
+            } else {
+                let f = ((t - g.times[i - 1]) / (g.times[i] - g.times[i - 1])).clamp(0.0, 1.0);
+                let d = g.values[i] - g.values[i - 1];
+                let d = if g.var == Var::Psi {
+                    crate::pilot::wrap_angle(d)
+                } else {
+                    d
+                };
+                g.values[i - 1] + d * f
+            };
+            let mut err = value - goal;
+            if g.var == Var::Psi {
+                err = crate::pilot::wrap_angle(err);
+            }
+            let now = g.control.get(&u);
+            g.control
+                .set(&mut u, now + g.gain * err + g.rate_gain * rate);
+        }
+        u
+    }
+
     /// The state at the window start: the record's, with the sensor bias
     /// removed and the identified initial-state corrections added.
     pub fn initial_state_at(&self, p: &DVector<f64>) -> InitialState {
@@ -421,7 +506,7 @@ impl Reconstruction {
         let row = |o: &Outputs| vars.iter().map(|v| o[*v as usize]).collect::<Vec<f64>>();
         let mut rows = vec![row(&sim.outputs())];
         while sim.time_s < self.duration_s - 1e-9 {
-            let u = self.command(sim.time_s);
+            let u = self.command_at(sim.time_s, &sim.state);
             let failed = sim.step(&u).is_err();
             if failed || sim.steps().is_multiple_of(every) {
                 rows.push(row(&sim.outputs()));
@@ -434,6 +519,24 @@ impl Reconstruction {
             vars: vars.to_vec(),
             rows,
         }
+    }
+
+    /// The command of every integration step of the flight with parameters `p`
+    /// (the recorded controls with the pilot loops closed): times and controls.
+    pub fn commands(&self, p: &DVector<f64>) -> (Vec<f64>, Vec<Controls>) {
+        let model = self.model_for(p);
+        let x0 = self.initial_state(&model, p);
+        let mut sim = Simulation::new(&model, x0, self.command_at(0.0, &x0), self.dt_s);
+        let (mut times, mut commands) = (Vec::new(), Vec::new());
+        while sim.time_s < self.duration_s - 1e-9 {
+            let u = self.command_at(sim.time_s, &sim.state);
+            times.push(sim.time_s);
+            commands.push(u);
+            if sim.step(&u).is_err() {
+                break;
+            }
+        }
+        (times, commands)
     }
 
     /// Simulates the window; from a checkpoint when given (residuals before it are `prefix`).
@@ -482,7 +585,7 @@ impl Reconstruction {
                 checkpoints.push((sim.time_s, sim.state, sim.controls, sim.steps()));
                 node += 1;
             }
-            let u = self.command(sim.time_s);
+            let u = self.command_at(sim.time_s, &sim.state);
             if let Err(e) = sim.step(&u) {
                 diverged = Some(e.to_string());
                 break;
@@ -702,8 +805,7 @@ pub fn setup(
     FileError,
 > {
     let text = crate::files::read_text(case_path)?;
-    let file: FitCaseFile =
-        toml::from_str(&text).map_err(|e| FileError::whole(case_path, e.message().to_string()))?;
+    let file: FitCaseFile = crate::files::parse_toml(case_path, &text)?;
     let at = |key: &str, msg: String| FileError::at_key(case_path, &text, key, msg);
     let rec_def = file
         .recording
@@ -827,6 +929,52 @@ fn build(
         }
         drive.push((c, times, values));
     }
+    let mut goals = Vec::new();
+    for (k, g) in fit.goal.iter().enumerate() {
+        let key = format!("fit.goal[{k}]");
+        if !matches!(g.channel, Var::Phi | Var::Theta | Var::Psi) {
+            return Err((
+                format!("{key}.channel"),
+                format!(
+                    "the pilot tracks attitudes: expected phi, theta or psi, found {}",
+                    g.channel
+                ),
+            ));
+        }
+        let control = match ControlId::from_name(&g.control, n_engines) {
+            Some(c @ (ControlId::Elevator | ControlId::Aileron | ControlId::Rudder)) => c,
+            _ => {
+                return Err((
+                    format!("{key}.control"),
+                    format!(
+                        "expected elevator, aileron or rudder, found '{}'",
+                        g.control
+                    ),
+                ));
+            }
+        };
+        if !(g.gain.is_finite() && g.rate_gain.is_finite()) {
+            return Err((format!("{key}.gain"), "gains must be finite numbers".into()));
+        }
+        let ch = rec.by_var(g.channel).ok_or_else(|| {
+            (
+                key.clone(),
+                format!("the recording has no {} channel", g.channel),
+            )
+        })?;
+        let (times, values) = window_samples(ch, t0, t1);
+        if times.is_empty() {
+            return Err((key, format!("{} has no samples in the window", g.channel)));
+        }
+        goals.push(Goal {
+            var: g.channel,
+            control,
+            gain: g.gain,
+            rate_gain: g.rate_gain,
+            times,
+            values,
+        });
+    }
     let mut references = Vec::new();
     for (k, c) in fit.compare.iter().enumerate() {
         let key = format!("fit.compare[{k}]");
@@ -918,6 +1066,7 @@ fn build(
         dt_s: fit.dt_s,
         duration_s,
         drive,
+        goals,
         references,
         node_times,
         axes,
@@ -1284,7 +1433,47 @@ fn s0_scenario(case_path: &Path, out: &FitOutcome) -> Result<String, String> {
     }
     doc.insert("events".into(), Value::Array(events));
     let mut processes: Vec<Value> = Vec::new();
-    for (k, ((c, times, values), name)) in prob.drive.iter().zip(&names).enumerate() {
+    // controls the pilot loops moved: the commands the fitted flight used, every step
+    let mut piloted: Vec<ControlId> = prob.goals.iter().map(|g| g.control).collect();
+    piloted.dedup();
+    type ControlTable = (ControlId, String, &'static str, Vec<f64>, Vec<f64>);
+    let piloted_tables: Vec<ControlTable> = if piloted.is_empty() {
+        Vec::new()
+    } else {
+        let (times, commands) = prob.commands(p);
+        let mut seen = Vec::new();
+        piloted
+            .iter()
+            .filter(|c| {
+                let new = !seen.contains(*c);
+                seen.push(**c);
+                new
+            })
+            .map(|c| {
+                let name = match c {
+                    ControlId::Elevator => "elevator",
+                    ControlId::Aileron => "aileron",
+                    _ => "rudder",
+                };
+                let values = commands.iter().map(|u| c.get(u)).collect();
+                (
+                    *c,
+                    name.to_string(),
+                    "flown (recorded + pilot loop)",
+                    times.clone(),
+                    values,
+                )
+            })
+            .collect()
+    };
+    let driven = prob
+        .drive
+        .iter()
+        .zip(&names)
+        .filter(|((c, _, _), _)| !piloted.contains(c))
+        .map(|((c, t, v), n)| (*c, n.clone(), "recorded", t.clone(), v.clone()));
+    let all: Vec<ControlTable> = driven.chain(piloted_tables).collect();
+    for (k, (c, name, how, times, values)) in all.iter().enumerate() {
         let angle = c.dimension() == Dimension::Angle;
         let (unit, scale) = if angle {
             ("deg", 180.0 / std::f64::consts::PI)
@@ -1294,7 +1483,7 @@ fn s0_scenario(case_path: &Path, out: &FitOutcome) -> Result<String, String> {
         processes.push(table(vec![
             ("kind", Value::String("time_history".into())),
             ("id", Value::String(format!("H{}", k + 1))),
-            ("name", Value::String(format!("recorded {name}"))),
+            ("name", Value::String(format!("{how} {name}"))),
             ("from", Value::String("E0".into())),
             ("variable", Value::String(name.clone())),
             ("unit", Value::String(unit.into())),

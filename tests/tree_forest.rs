@@ -1,10 +1,11 @@
 //! Situational trees (seed 000, formulas (3)–(4), Table 13): branch counts of
 //! the seed forest, × and + combinations, bad input with file and line,
-//! identical results whatever the thread count, and kill/resume equivalence.
+//! identical results whatever the thread count, kill/resume equivalence, and
+//! the category ordering of an engine-out go-around sub-grid of tree 6.
 
-use recon::safety::{CategoryConfig, load_constraints};
+use recon::safety::{CategoryConfig, SafetyCategory, load_constraints};
 use recon::scenario::Case;
-use recon::tree::{BranchRecord, Forest, Store, TreeRun, grow};
+use recon::tree::{BranchRecord, BranchStatus, Forest, Store, TreeRun, grow};
 use std::path::{Path, PathBuf};
 
 fn seed_dir() -> PathBuf {
@@ -263,4 +264,83 @@ fn seed_forest_grows_existing_trees() {
     let store = Store::open(&out.join("forest.sqlite")).unwrap();
     assert_eq!(store.branches("T1").unwrap().len(), 225);
     assert_eq!(store.branches("T4").unwrap().len(), 195);
+}
+
+/// A branch's place in the order safest → worst: the categories I … V, then a
+/// branch that diverged after flying into the ground (below the terrain).
+fn severity(b: &BranchRecord) -> u8 {
+    match (b.category, b.status) {
+        (Some(c), _) => c as u8,
+        (None, BranchStatus::Diverged) => {
+            let below_terrain = b.metrics.min_height_agl_m.is_some_and(|h| h < 0.0);
+            assert!(
+                below_terrain,
+                "branch {} diverged above ground: {:?}",
+                b.branch, b.reason
+            );
+            SafetyCategory::V as u8 + 1
+        }
+        (None, s) => panic!("branch {} ungraded: {s:?} {:?}", b.branch, b.reason),
+    }
+}
+
+/// A 3 × 3 sub-grid of tree 6 (S6·Γ4: go-around in the Table 8 wind shear, left
+/// engine out at positive climb): k_W ∈ {0.25, 0.5, 0.75} × θ_G ∈ {1, 4, 7}°
+/// (tests/fixtures/tree_s6_subgrid.toml), graded with the go-around constraints.
+///
+/// Checked against the one-engine climb capability, not against our own output:
+/// with the left engine out, flaps 18 and full rudder the commuter holds about
+/// 0.6° of flight path at ~205 km/h (S6 case header, flown). A commanded path γ_c
+/// above the available γ_a costs airspeed at g·(γ_c − γ_a): for θ_G = 4° about
+/// 0.58 m/s², so the ~70 km/h margin above the 72.8 kt (135 km/h) flaps-18 stall
+/// is gone in about 35 s, and the airplane sinks. So (1) at every k_W a steeper
+/// commanded path is never safer, and θ_G ≥ 4° ends near the stall (min IAS below
+/// 1.05 V_S = 142 km/h) and into the ground; (2) θ_G = 1°, just above γ_a, keeps
+/// the speed above 1.3 V_S (175 km/h) in the weakest shear and is strictly safer
+/// than θ_G = 7°; (3) at θ_G = 1° a stronger shear (more energy taken) is never
+/// safer. Runs in about a second.
+#[test]
+fn engine_out_go_around_steeper_path_is_worse() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/tree_s6_subgrid.toml");
+    let forest = Forest::load(&path).unwrap();
+    let plan = &forest.trees[0];
+    let case = Case::load(&plan.case_path).unwrap();
+    let constraints = load_constraints(&forest.constraints_path).unwrap();
+    let config = CategoryConfig::load(forest.categories_path.as_ref().unwrap()).unwrap();
+    let run = TreeRun::new(plan, &case, &constraints, &config).unwrap();
+    let got = grow_into(&run, &tmp("s6-subgrid.sqlite"), 2, None);
+    assert_eq!(got.len(), 9);
+    // branch order: k_w slowest, theta_g fastest (the formula's order)
+    let at = |k: usize, t: usize| &got[3 * k + t];
+    for (k, k_w) in [0.25, 0.5, 0.75].iter().enumerate() {
+        for (t, theta_deg) in [1.0_f64, 4.0, 7.0].iter().enumerate() {
+            let b = at(k, t);
+            assert!((b.values_si[1] - k_w).abs() < 1e-12, "{:?}", b.factors);
+            assert!((b.values_si[2] - theta_deg.to_radians()).abs() < 1e-12);
+        }
+        // (1) steeper commanded path: never safer
+        assert!(severity(at(k, 0)) <= severity(at(k, 1)), "k_w {k_w}");
+        assert!(severity(at(k, 1)) <= severity(at(k, 2)), "k_w {k_w}");
+        for t in 1..3 {
+            let m = &at(k, t).metrics;
+            assert!(m.min_ias_km_h.unwrap() < 142.0, "k_w {k_w}: {m:?}");
+            assert!(m.min_height_agl_m.unwrap() < 0.0, "k_w {k_w}: {m:?}");
+        }
+    }
+    // (2) θ_G = 1° in the weakest shear keeps its speed and is strictly safer than 7°
+    let gentle = at(0, 0);
+    assert!(
+        gentle.metrics.min_ias_km_h.unwrap() > 175.0,
+        "{:?}",
+        gentle.metrics
+    );
+    assert!(
+        gentle.metrics.min_height_agl_m.unwrap() > 0.0,
+        "{:?}",
+        gentle.metrics
+    );
+    assert!(severity(gentle) < severity(at(0, 2)));
+    // (3) at θ_G = 1° a stronger shear is never safer
+    assert!(severity(at(0, 0)) <= severity(at(1, 0)));
+    assert!(severity(at(1, 0)) <= severity(at(2, 0)));
 }

@@ -241,29 +241,36 @@ fn bad_input_names_file_and_line() {
     assert!(bad(&text).contains("gives 6 branches"), "{}", bad(&text));
 }
 
-/// Grows the seed trees whose cases exist (T1 on S1, T4 on S4) with the CLI
-/// entry point. Slow (about a minute on two cores): `cargo test --test
-/// tree_forest -- --ignored`.
+/// Grows seed trees 1–8 (all but tree 9, whose factor Φ14 names a procedure P2
+/// that S7 does not have) with the CLI entry point and checks every branch of
+/// Table 13's N(F) is stored. Slow (about 2.5 minutes on two cores): `cargo test
+/// --test tree_forest -- --ignored`.
 #[test]
 #[ignore]
-fn seed_forest_grows_existing_trees() {
+fn seed_forest_grows_trees_1_to_8() {
     let out = tmp("seed");
     let _ = std::fs::remove_dir_all(&out);
+    let ids = ["T1", "T2", "T3", "T4", "T5", "T6", "T7", "T8"];
     let args = recon::tree::TreeArgs {
         forest: seed_dir().join("forest.toml"),
+        trees: ids.iter().map(|s| s.to_string()).collect(),
         store: Some(out.join("forest.sqlite")),
         out: Some(out.clone()),
         quiet: true,
         ..Default::default()
     };
+    // 1: some branches diverged (flew into the ground), which the summary reports
     let code = recon::tree::run_tree(&args).unwrap();
     assert!(code <= 1, "exit code {code}");
     let text = std::fs::read_to_string(out.join("summary.txt")).unwrap();
     println!("{text}");
-    assert!(text.contains("skipped: case file"), "{text}");
+    assert!(!text.contains("skipped"), "{text}");
     let store = Store::open(&out.join("forest.sqlite")).unwrap();
-    assert_eq!(store.branches("T1").unwrap().len(), 225);
-    assert_eq!(store.branches("T4").unwrap().len(), 195);
+    let counts: Vec<usize> = ids
+        .iter()
+        .map(|id| store.branches(id).unwrap().len())
+        .collect();
+    assert_eq!(counts, [225, 90, 260, 195, 234, 450, 264, 450]);
 }
 
 /// A branch's place in the order safest → worst: the categories I … V, then a

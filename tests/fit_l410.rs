@@ -200,7 +200,10 @@ fn fit_setup_errors_say_what_is_missing() {
             "expected elevator, aileron or rudder",
         ),
         (
-            ("initial = \"kinematic\", field = \"time\"", "field = \"space\""),
+            (
+                "initial = \"kinematic\", field = \"time\"",
+                "field = \"space\"",
+            ),
             "expected `time` or `frozen`",
         ),
     ] {

@@ -1434,21 +1434,20 @@ fn s0_scenario(case_path: &Path, out: &FitOutcome) -> Result<String, String> {
     doc.insert("events".into(), Value::Array(events));
     let mut processes: Vec<Value> = Vec::new();
     // controls the pilot loops moved: the commands the fitted flight used, every step
-    let mut piloted: Vec<ControlId> = prob.goals.iter().map(|g| g.control).collect();
-    piloted.dedup();
+    // each piloted control once, in the order of the goals
+    let mut piloted: Vec<ControlId> = Vec::new();
+    for g in &prob.goals {
+        if !piloted.contains(&g.control) {
+            piloted.push(g.control);
+        }
+    }
     type ControlTable = (ControlId, String, &'static str, Vec<f64>, Vec<f64>);
     let piloted_tables: Vec<ControlTable> = if piloted.is_empty() {
         Vec::new()
     } else {
         let (times, commands) = prob.commands(p);
-        let mut seen = Vec::new();
         piloted
             .iter()
-            .filter(|c| {
-                let new = !seen.contains(*c);
-                seen.push(**c);
-                new
-            })
             .map(|c| {
                 let name = match c {
                     ControlId::Elevator => "elevator",

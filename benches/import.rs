@@ -5,7 +5,9 @@
 //! times (CSV), the same rows as a multi-chunk zstd MCAP, and an 80 s
 //! synthetic flight exported with the demo layout and tiled (ARINC 717).
 //! Size with `RECON_BENCH_MB` (default 200); choose formats with
-//! `RECON_BENCH_ONLY=csv,mcap,arinc717` (default all).
+//! `RECON_BENCH_ONLY=csv,mcap,arinc717` (default all). With
+//! `RECON_BENCH_DIR=<dir>` the inputs are written there and kept (reused by
+//! the next run if present), e.g. to profile `recon import` on them.
 //!
 //! `cargo bench --bench import` (release), or cheaper on a shared machine:
 //! `cargo bench --bench import --profile test`.
@@ -99,7 +101,7 @@ fn big_mcap(dir: &Path) -> PathBuf {
     p
 }
 
-fn big_arinc(dir: &Path) -> (PathBuf, RecorderMap, arinc717::Layout) {
+fn big_arinc(dir: &Path) -> PathBuf {
     let m = map("l410-fdr-717.toml");
     let layout = arinc717::load_layout(&m).expect("layout");
     let resolved = m.resolve().expect("resolve");
@@ -126,31 +128,46 @@ fn big_arinc(dir: &Path) -> (PathBuf, RecorderMap, arinc717::Layout) {
     }
     let p = dir.join("big.717");
     std::fs::write(&p, bytes).expect("write");
-    (p, m, layout)
+    p
+}
+
+/// Writes `name` in `dir` with `make` unless a kept input is already there.
+fn input(dir: &Path, name: &str, make: impl FnOnce(&Path) -> PathBuf) -> PathBuf {
+    let p = dir.join(name);
+    if std::env::var_os("RECON_BENCH_DIR").is_some() && p.exists() {
+        return p;
+    }
+    make(dir)
 }
 
 fn bench(c: &mut Criterion) {
-    let dir = tempfile::tempdir().expect("tempdir");
+    let temp = tempfile::tempdir().expect("tempdir");
+    let kept = std::env::var_os("RECON_BENCH_DIR").map(PathBuf::from);
+    if let Some(k) = &kept {
+        std::fs::create_dir_all(k).expect("RECON_BENCH_DIR");
+    }
+    let dir = kept.as_deref().unwrap_or(temp.path());
     let mut g = c.benchmark_group("import");
     g.sample_size(10);
     let size = |p: &Path| std::fs::metadata(p).map(|x| x.len()).unwrap_or(0);
     let m = map("l410-fdr.toml");
     if wanted("csv") {
-        let csv = big_csv(dir.path());
+        let csv = input(dir, "big.csv", big_csv);
         g.throughput(Throughput::Bytes(size(&csv)));
         g.bench_function("csv", |b| {
             b.iter(|| recording::import(&csv, &m).expect("csv import"))
         });
     }
     if wanted("mcap") {
-        let mcap = big_mcap(dir.path());
+        let mcap = input(dir, "big.mcap", big_mcap);
         g.throughput(Throughput::Bytes(size(&mcap)));
         g.bench_function("mcap_json_zstd", |b| {
             b.iter(|| recording::import(&mcap, &m).expect("mcap import"))
         });
     }
     if wanted("arinc717") {
-        let (raw, m717, _) = big_arinc(dir.path());
+        let raw = input(dir, "big.717", big_arinc);
+        let m717 = map("l410-fdr-717.toml");
         g.throughput(Throughput::Bytes(size(&raw)));
         g.bench_function("arinc717_aligned16", |b| {
             b.iter(|| recording::import(&raw, &m717).expect("717 import"))

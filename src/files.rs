@@ -2,6 +2,7 @@
 //! errors that name the file, line, column and key (DESIGN.md, "Errors once").
 
 use serde::de::DeserializeOwned;
+use serde::{Deserialize, Deserializer};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
@@ -163,6 +164,36 @@ pub fn locate_key(source: &str, key: &str) -> Option<(usize, usize)> {
 mod tests {
     use super::*;
 
+    #[derive(Debug, serde::Serialize, serde::Deserialize)]
+    struct WithNans {
+        #[serde(deserialize_with = "nan_if_null")]
+        sigma: f64,
+        #[serde(deserialize_with = "nans_if_null")]
+        costs: Vec<f64>,
+        #[serde(deserialize_with = "nan_rows_if_null")]
+        correlation: Vec<Vec<f64>>,
+    }
+
+    #[test]
+    fn nan_written_as_null_reads_back_as_nan() {
+        let written = WithNans {
+            sigma: f64::NAN,
+            costs: vec![2.5, f64::NAN],
+            correlation: vec![vec![1.0, f64::NAN]],
+        };
+        let json = serde_json::to_string(&written).unwrap();
+        assert_eq!(
+            json,
+            r#"{"sigma":null,"costs":[2.5,null],"correlation":[[1.0,null]]}"#
+        );
+        let read: WithNans = serde_json::from_str(&json).unwrap();
+        assert!(read.sigma.is_nan());
+        assert_eq!(read.costs[0], 2.5);
+        assert!(read.costs[1].is_nan());
+        assert_eq!(read.correlation[0][0], 1.0);
+        assert!(read.correlation[0][1].is_nan());
+    }
+
     #[derive(Debug, serde::Deserialize)]
     #[serde(deny_unknown_fields)]
     #[allow(dead_code)]
@@ -193,4 +224,26 @@ mod tests {
         assert_eq!(locate_key(src, "mass.empty_mass_kg"), Some((5, 1)));
         assert_eq!(line_col("ab\ncd", 4), (2, 2));
     }
+}
+
+/// serde `deserialize_with` for an `f64` that serde_json wrote from NaN (as
+/// `null`): `null` reads back as NaN, so a results file round-trips.
+pub fn nan_if_null<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// [`nan_if_null`] for every element of a list.
+pub fn nans_if_null<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    Ok(Vec::<Option<f64>>::deserialize(d)?
+        .into_iter()
+        .map(|x| x.unwrap_or(f64::NAN))
+        .collect())
+}
+
+/// [`nan_if_null`] for every element of a matrix stored as rows.
+pub fn nan_rows_if_null<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Vec<f64>>, D::Error> {
+    Ok(Vec::<Vec<Option<f64>>>::deserialize(d)?
+        .into_iter()
+        .map(|row| row.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())
+        .collect())
 }

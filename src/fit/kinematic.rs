@@ -14,16 +14,20 @@
 
 use crate::dynamics::atmosphere::{self, Atmosphere};
 use crate::dynamics::model::{ned_from_body, quat_from_euler};
+use crate::files::nans_if_null;
 use crate::recording::Recording;
 use crate::vars::Var;
 use nalgebra::Vector3;
 
 /// The estimate at a set of times: NED wind, m/s (NaN where not observable).
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct KinematicWind {
     pub times_s: Vec<f64>,
+    #[serde(deserialize_with = "nans_if_null")]
     pub north: Vec<f64>,
+    #[serde(deserialize_with = "nans_if_null")]
     pub east: Vec<f64>,
+    #[serde(deserialize_with = "nans_if_null")]
     pub down: Vec<f64>,
     /// Whether the horizontal components could be estimated (ground speed and track recorded).
     pub horizontal: bool,

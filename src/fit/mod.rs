@@ -22,7 +22,7 @@ use crate::dynamics::Simulation;
 use crate::dynamics::atmosphere;
 use crate::dynamics::model::{Controls, Model, Outputs, StateVec, ix, ned_from_body, steady_spool};
 use crate::dynamics::wind::{ProfileArgument, WindComponent};
-use crate::files::FileError;
+use crate::files::{FileError, nan_if_null, nan_rows_if_null, nans_if_null};
 use crate::recording::{RecorderMap, Recording};
 use crate::scenario::Case;
 use crate::scenario::schedule::ControlId;
@@ -721,28 +721,34 @@ impl Jacobian for Reconstruction {
 }
 
 /// Per-channel fit quality.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct ChannelFit {
-    pub channel: &'static str,
-    pub unit: &'static str,
+    pub channel: String,
+    pub unit: String,
     pub samples: usize,
+    #[serde(deserialize_with = "nan_if_null")]
     pub sigma: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub rms_before: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub rms_after: f64,
 }
 
 /// One identified value.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Identified {
     pub name: String,
     pub unit: String,
+    #[serde(deserialize_with = "nan_if_null")]
     pub value: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub sigma: f64,
     pub at_bound: bool,
 }
 
-/// The fit report (JSON).
-#[derive(Debug, Clone, Serialize)]
+/// The fit report (`fit.json`; serde_json writes NaN as `null`, which reads
+/// back as NaN, so `recon report` reads the file with this same type).
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct FitReport {
     pub tool: String,
     pub case: String,
@@ -751,6 +757,7 @@ pub struct FitReport {
     pub solver: String,
     pub termination: String,
     pub iterations: u64,
+    #[serde(deserialize_with = "nans_if_null")]
     pub cost_history: Vec<f64>,
     pub wall_time_s: f64,
     pub parameters: usize,
@@ -762,18 +769,25 @@ pub struct FitReport {
     pub wind_nodes: Vec<WindNode>,
     pub kinematic_wind: kinematic::KinematicWind,
     /// Correlation matrix of the tuning parameters (rows and columns in `tuning` order).
+    #[serde(deserialize_with = "nan_rows_if_null")]
     pub tuning_correlation: Vec<Vec<f64>>,
 }
 
 /// An identified wind node with ±1σ.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct WindNode {
     pub time_s: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub north_m_s: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub east_m_s: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub down_m_s: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub sigma_north_m_s: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub sigma_east_m_s: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub sigma_down_m_s: f64,
 }
 
@@ -1269,8 +1283,8 @@ pub fn run(case_path: &Path, case: &Case) -> Result<FitOutcome, FileError> {
         .iter()
         .enumerate()
         .map(|(j, r)| ChannelFit {
-            channel: r.var.name(),
-            unit: r.var.spec().unit,
+            channel: r.var.name().to_string(),
+            unit: r.var.spec().unit.to_string(),
             samples: r.times.len(),
             sigma: r.var.unit().from_si(r.sigma) - r.var.unit().from_si(0.0),
             rms_before: rms(&before, &p0, j),

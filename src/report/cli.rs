@@ -18,12 +18,13 @@
 
 use super::chain::chain_svg;
 use super::comparison::{EventMark, comparison_plots, read_traces};
-use super::facts::{FitFacts, ForestFacts, read_json};
+use super::facts::{ForestFacts, read_json};
 use super::figure::{PlotSet, category_code, write_figure};
 use super::html::{Page, num};
 use super::spectra::{FamilyBar, FlightSpectra, SpectrumFamily, WindowFigure, sort_family};
 use super::track::{EnergyFigure, Track, TreeFlight, TreeProjection};
 use super::wind::WindFigure;
+use crate::fit::FitReport;
 use crate::recording::cli::fmt_g;
 use crate::safety::{CategoryConfig, SafetyCategory, load_constraints};
 use crate::scenario::Case;
@@ -239,7 +240,7 @@ pub fn build_report(inputs: &ReportInputs) -> anyhow::Result<ReportOutcome> {
 
     // ---- what the runs left ----
     let fit_path = dir.join("fit.json");
-    let fit: Option<FitFacts> = if fit_path.is_file() {
+    let fit: Option<FitReport> = if fit_path.is_file() {
         prov.add("fit report (recon fit)", &fit_path);
         Some(read_json(&fit_path)?)
     } else {
@@ -623,7 +624,7 @@ fn source_section(
 
 fn reconstruction_section(
     page: &mut Page,
-    fit: &FitFacts,
+    fit: &FitReport,
     dir: &Path,
     plots: &Path,
     s0_events: &[(String, Option<f64>)],

@@ -5,8 +5,8 @@
 //! estimate from the record alone (fit.json `kinematic_wind`). Time runs from
 //! the start of the fit window, as the nodes do.
 
-use super::facts::FitFacts;
 use super::figure::{Figure, PlotResult, RECORDED_RGB, SIMULATED_RGB, finite_range, padded};
+use crate::fit::FitReport;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -19,7 +19,7 @@ pub struct WindGeometry {
 
 /// The wind figure of one fit.
 pub struct WindFigure<'a> {
-    pub fit: &'a FitFacts,
+    pub fit: &'a FitReport,
 }
 
 type AxisData = (&'static str, Vec<(f64, f64, f64)>, Vec<(f64, f64)>);
@@ -35,8 +35,8 @@ impl WindFigure<'_> {
         for (name, pick, kin) in [
             (
                 "north",
-                (|n: &super::facts::WindNodeFacts| (n.north_m_s, n.sigma_north_m_s))
-                    as fn(&super::facts::WindNodeFacts) -> (f64, f64),
+                (|n: &crate::fit::WindNode| (n.north_m_s, n.sigma_north_m_s))
+                    as fn(&crate::fit::WindNode) -> (f64, f64),
                 &k.north,
             ),
             ("east", |n| (n.east_m_s, n.sigma_east_m_s), &k.east),

@@ -160,6 +160,28 @@ pub fn locate_key(source: &str, key: &str) -> Option<(usize, usize)> {
     None
 }
 
+/// serde `deserialize_with` for an `f64` that serde_json wrote from NaN (as
+/// `null`): `null` reads back as NaN, so a results file round-trips.
+pub fn nan_if_null<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// [`nan_if_null`] for every element of a list.
+pub fn nans_if_null<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    Ok(Vec::<Option<f64>>::deserialize(d)?
+        .into_iter()
+        .map(|x| x.unwrap_or(f64::NAN))
+        .collect())
+}
+
+/// [`nan_if_null`] for every element of a matrix stored as rows.
+pub fn nan_rows_if_null<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Vec<f64>>, D::Error> {
+    Ok(Vec::<Vec<Option<f64>>>::deserialize(d)?
+        .into_iter()
+        .map(|row| row.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())
+        .collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -224,26 +246,4 @@ mod tests {
         assert_eq!(locate_key(src, "mass.empty_mass_kg"), Some((5, 1)));
         assert_eq!(line_col("ab\ncd", 4), (2, 2));
     }
-}
-
-/// serde `deserialize_with` for an `f64` that serde_json wrote from NaN (as
-/// `null`): `null` reads back as NaN, so a results file round-trips.
-pub fn nan_if_null<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
-}
-
-/// [`nan_if_null`] for every element of a list.
-pub fn nans_if_null<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
-    Ok(Vec::<Option<f64>>::deserialize(d)?
-        .into_iter()
-        .map(|x| x.unwrap_or(f64::NAN))
-        .collect())
-}
-
-/// [`nan_if_null`] for every element of a matrix stored as rows.
-pub fn nan_rows_if_null<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Vec<f64>>, D::Error> {
-    Ok(Vec::<Vec<Option<f64>>>::deserialize(d)?
-        .into_iter()
-        .map(|row| row.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())
-        .collect())
 }

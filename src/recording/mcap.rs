@@ -19,6 +19,7 @@
 
 use super::cdr::{self, Value};
 use super::channel_map::{McapOptions, McapTime, ResolvedChannel};
+use super::json_fields::{JsonField, JsonMessage, JsonWant};
 use super::ros2msg::{MsgSchema, Step};
 use super::{Channel, Format, ImportError, Importer, Position, RecorderMap, Recording, Warnings};
 use ::mcap::records::Record;
@@ -54,6 +55,8 @@ enum Decoder {
     Json {
         paths: Vec<(usize, Vec<String>)>,
         stamp: Option<Vec<String>>,
+        /// The single-pass reader, when the paths allow one.
+        fast: Option<JsonWant>,
     },
     Cdr {
         schema: Box<MsgSchema>,
@@ -65,6 +68,8 @@ enum Decoder {
 }
 
 struct ChanRec {
+    /// Whether the map reads this topic.
+    mapped: bool,
     topic: String,
     schema_id: u16,
     encoding: String,
@@ -87,25 +92,6 @@ struct State {
 
 fn json_path(field: &str) -> Vec<String> {
     field.split('.').map(str::to_string).collect()
-}
-
-fn json_get<'v>(v: &'v serde_json::Value, path: &[String]) -> Option<&'v serde_json::Value> {
-    let mut cur = v;
-    for seg in path {
-        // "name[2][0]"
-        let (name, rest) = match seg.find('[') {
-            Some(i) => (&seg[..i], &seg[i..]),
-            None => (seg.as_str(), ""),
-        };
-        cur = cur.get(name)?;
-        let mut rest = rest;
-        while let Some(close) = rest.find(']') {
-            let idx: usize = rest.get(1..close)?.parse().ok()?;
-            cur = cur.get(idx)?;
-            rest = &rest[close + 1..];
-        }
-    }
-    Some(cur)
 }
 
 /// Whether a jsonschema describes `path` (through `properties` and `items`).
@@ -170,10 +156,9 @@ impl State {
                     }
                     paths.push((k, p));
                 }
-                Decoder::Json {
-                    paths,
-                    stamp: want_stamp.then(|| json_path(&stamp_field)),
-                }
+                let stamp = want_stamp.then(|| json_path(&stamp_field));
+                let fast = JsonWant::build(&paths, stamp.as_deref());
+                Decoder::Json { paths, stamp, fast }
             }
             "cdr" => {
                 let Some(s) = schema.filter(|s| s.encoding == "ros2msg") else {
@@ -265,7 +250,7 @@ impl State {
             );
             return;
         };
-        if !self.by_topic.contains_key(&ch.topic) {
+        if !ch.mapped {
             return;
         }
         self.messages += 1;
@@ -292,40 +277,62 @@ impl State {
         let mut time = base_time;
         let mut problems: Vec<String> = Vec::new();
         match &ch.decoder {
-            Some(Decoder::Json { paths, stamp }) => {
-                let v: serde_json::Value = match serde_json::from_slice(data) {
-                    Ok(v) => v,
-                    Err(e) => {
-                        let p = at();
-                        self.warnings
-                            .push(p, format!("expected a JSON message: {e}; skipped"));
-                        return;
+            Some(Decoder::Json { paths, stamp, fast }) => {
+                // one pass over the message without its DOM when the paths
+                // allow it; the DOM when the fast reader declines (anything
+                // unusual: invalid JSON, a non-object where keys are wanted,
+                // a duplicated key, a value that is no number, string or null)
+                let quick = fast.as_ref().and_then(|w| w.read(data, paths.len()));
+                let dom: serde_json::Value;
+                let message = match quick {
+                    Some(m) => m,
+                    None => {
+                        dom = match serde_json::from_slice(data) {
+                            Ok(v) => v,
+                            Err(e) => {
+                                let p = at();
+                                self.warnings
+                                    .push(p, format!("expected a JSON message: {e}; skipped"));
+                                return;
+                            }
+                        };
+                        JsonMessage::from_dom(&dom, paths, stamp.as_deref())
                     }
                 };
-                if let Some(sp) = stamp {
-                    match json_get(&v, sp).and_then(json_stamp) {
+                if stamp.is_some() {
+                    match message.stamp_s {
                         Some(t) => time = t,
                         None => problems
                             .push("no stamp {sec, nanosec} in the message; log time used".into()),
                     }
                 }
-                for (k, p) in paths {
+                for ((k, p), field) in paths.iter().zip(&message.fields) {
                     let rc = &self.resolved[*k];
-                    match json_get(&v, p) {
-                        Some(serde_json::Value::Null) => samples.push((*k, f64::NAN)),
-                        Some(x) => match Self::value_si(rc, x.as_f64(), x.as_str()) {
-                            Some(si) => samples.push((*k, si)),
-                            None => problems.push(format!(
-                                "field '{}' holds {x}, expected a number{}",
-                                p.join("."),
-                                if rc.is_discrete() {
-                                    " or a state label"
-                                } else {
-                                    ""
-                                }
-                            )),
-                        },
-                        None => absent.push(*k),
+                    let (number, text) = match field {
+                        None => {
+                            absent.push(*k);
+                            continue;
+                        }
+                        Some(JsonField::Null) => {
+                            samples.push((*k, f64::NAN));
+                            continue;
+                        }
+                        Some(JsonField::Number(x)) => (Some(*x), None),
+                        Some(JsonField::Text(t)) => (None, Some(t.as_ref())),
+                        Some(JsonField::Other(_)) => (None, None),
+                    };
+                    match Self::value_si(rc, number, text) {
+                        Some(si) => samples.push((*k, si)),
+                        None => problems.push(format!(
+                            "field '{}' holds {}, expected a number{}",
+                            p.join("."),
+                            field.as_ref().map(JsonField::to_json).unwrap_or_default(),
+                            if rc.is_discrete() {
+                                " or a state label"
+                            } else {
+                                ""
+                            }
+                        )),
                     }
                 }
             }
@@ -407,7 +414,9 @@ impl State {
                 );
             }
             Record::Channel(c) => {
+                let mapped = self.by_topic.contains_key(&c.topic);
                 self.chans.entry(c.id).or_insert(ChanRec {
+                    mapped,
                     topic: c.topic,
                     schema_id: c.schema_id,
                     encoding: c.message_encoding,
@@ -754,19 +763,6 @@ impl State {
     }
 }
 
-fn json_stamp(v: &serde_json::Value) -> Option<f64> {
-    if let Some(x) = v.as_f64() {
-        return Some(x);
-    }
-    let sec = v.get("sec").or_else(|| v.get("secs"))?.as_f64()?;
-    let ns = v
-        .get("nanosec")
-        .or_else(|| v.get("nsec"))
-        .and_then(|n| n.as_f64())
-        .unwrap_or(0.0);
-    Some(sec + ns * 1e-9)
-}
-
 fn cdr_stamp(v: &Value) -> Option<f64> {
     match v {
         Value::Struct(fs) if fs.len() == 2 => Some(fs[0].as_f64()? + fs[1].as_f64()? * 1e-9),
@@ -852,6 +848,7 @@ pub fn import_bytes(buf: &[u8], path: &Path, map: &RecorderMap) -> Result<Record
             st.chans.insert(
                 c.id,
                 ChanRec {
+                    mapped: st.by_topic.contains_key(&c.topic),
                     topic: c.topic,
                     schema_id: c.schema_id,
                     encoding: c.message_encoding,
@@ -862,7 +859,7 @@ pub fn import_bytes(buf: &[u8], path: &Path, map: &RecorderMap) -> Result<Record
         let wanted: Vec<u16> = st
             .chans
             .iter()
-            .filter(|(_, c)| st.by_topic.contains_key(&c.topic))
+            .filter(|(_, c)| c.mapped)
             .map(|(id, _)| *id)
             .collect();
         let mut idx = chunk_indexes;

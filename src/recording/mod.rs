@@ -24,6 +24,7 @@ pub mod channel_map;
 pub mod cli;
 pub mod csv;
 pub mod export;
+pub mod json_fields;
 pub mod mcap;
 #[allow(clippy::module_inception)]
 pub mod recording;

@@ -8,9 +8,12 @@
 //! (boxcar, 11 points); the vertical ground speed is the centred difference of
 //! pressure altitude over the same window.
 //!
-//! Without ground speed and track (a legacy record) the horizontal wind is
-//! not observable this way and comes out as zero; the inverse dynamics then
-//! have to find it.
+//! The estimate degrades component by component with the record: without
+//! ground speed and track (a legacy record) the horizontal wind is not
+//! observable this way, and without an angle of attack the vertical wind is
+//! not either (α = θ − γ holds only in still air); those components come out
+//! as NaN (`horizontal`, `vertical` false), the fit starts them from zero, and
+//! the inverse dynamics have to find them (the fit report says so).
 
 use crate::dynamics::atmosphere::{self, Atmosphere};
 use crate::dynamics::model::{ned_from_body, quat_from_euler};
@@ -27,6 +30,8 @@ pub struct KinematicWind {
     pub down: Vec<f64>,
     /// Whether the horizontal components could be estimated (ground speed and track recorded).
     pub horizontal: bool,
+    /// Whether the vertical component could be estimated (angle of attack recorded).
+    pub vertical: bool,
     pub method: String,
 }
 
@@ -61,12 +66,14 @@ pub fn estimate(
 ) -> KinematicWind {
     let half = 0.5 * smooth_s;
     let horizontal = rec.by_var(Var::GroundSpeed).is_some() && rec.by_var(Var::Track).is_some();
+    let vertical = rec.by_var(Var::Alpha).is_some();
     let mut out = KinematicWind {
         times_s: times.to_vec(),
         north: Vec::new(),
         east: Vec::new(),
         down: Vec::new(),
         horizontal,
+        vertical,
         method: format!(
             "wind triangle: ground velocity (ground speed, track; d/dt of pressure altitude) minus air velocity \
              (TAS from CAS, alpha, sideslip zero, attitude); inputs averaged over {smooth_s} s (boxcar)"
@@ -102,7 +109,8 @@ pub fn estimate(
             (Some(a), Some(b)) if smooth_s > 0.0 => (a - b) / smooth_s,
             _ => f64::NAN,
         };
-        out.down.push(-hdot - v_air.z);
+        out.down
+            .push(if vertical { -hdot - v_air.z } else { f64::NAN });
         if horizontal {
             let gs = get(Var::GroundSpeed).unwrap_or(f64::NAN);
             let trk = get(Var::Track).unwrap_or(f64::NAN);

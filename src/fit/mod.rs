@@ -55,13 +55,16 @@ pub struct CompareDef {
     pub sigma: String,
 }
 
-/// A recorded attitude as the goal of a proportional perceptual-motor loop
-/// (the silicon pilot's observer with an H-process goal, seed 001 frames (10)
-/// and (17)): the control gets, on top of its recorded (or configured) value,
-/// Δu = gain·(x − x_rec(t)) + rate_gain·ω, with ω the body rate about the
-/// channel's axis (p for phi, q for theta, r for psi). Open-loop roll and
-/// heading integrate every small error of a recorded surface position; the
-/// loop holds the flight on the recorded attitude as the pilot did.
+/// A recorded attitude as the goal of a perceptual-motor loop (the silicon
+/// pilot's observer with an H-process goal, seed 001 frames (10) and (17)):
+/// the control gets, on top of its recorded (or configured, trimmed) value,
+/// Δu = gain·e + rate_gain·ω + integral_gain·∫e dt, with e = x − x_rec(t) and
+/// ω the body rate about the channel's axis (p for phi, q for theta, r for
+/// psi). Open-loop roll and heading integrate every small error of a recorded
+/// surface position; the loop holds the flight on the recorded attitude as the
+/// pilot did. The integral term is the seed pilot's rate command (control
+/// moved at a rate proportional to the error): with no recorded elevator (a
+/// legacy record), it finds the elevator that flies the recorded pitch.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GoalDef {
@@ -74,6 +77,13 @@ pub struct GoalDef {
     /// Control per unit body rate (rad per rad/s).
     #[serde(default)]
     pub rate_gain: f64,
+    /// Control rate per unit error (rad/s per rad).
+    #[serde(default)]
+    pub integral_gain: f64,
+    /// The rate term acts on ω − ẋ_rec (ẋ_rec the slope of the recorded attitude
+    /// between its samples) instead of ω: the loop follows a manoeuvre without lag.
+    #[serde(default)]
+    pub track_rate: bool,
 }
 
 /// A validated goal loop.
@@ -83,9 +93,32 @@ pub struct Goal {
     pub control: ControlId,
     pub gain: f64,
     pub rate_gain: f64,
+    pub integral_gain: f64,
+    pub track_rate: bool,
     /// The recorded attitude (case time, SI).
     pub times: Vec<f64>,
     pub values: Vec<f64>,
+}
+
+/// A control history the record lacks, from other evidence (the CVR's call-outs,
+/// the procedure, the type's actuation times): piecewise linear in case time,
+/// held before the first and after the last point. It drives the model like a
+/// recorded control.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScheduleDef {
+    /// The control (gear, flap, elevator, …, as in `drive`).
+    pub control: String,
+    /// Case time of each point, s.
+    pub time_s: Vec<f64>,
+    pub values: Vec<f64>,
+    /// Unit of `values` ("1", "deg", "%").
+    #[serde(default = "default_unit")]
+    pub unit: String,
+}
+
+fn default_unit() -> String {
+    "1".into()
 }
 
 /// The wind unknowns.
@@ -105,6 +138,12 @@ pub struct WindDef {
     /// rotates the air mass) or "time" (uniform in space, varying in time).
     #[serde(default = "default_field")]
     pub field: WindFieldKind,
+    /// σ of the first node about its first guess ("1 m/s"), e.g. a reported wind
+    /// or still air at the window start. Air data alone cannot see a steady
+    /// wind (it moves the whole flight, not the air-relative one): without ground
+    /// speed and track, the wind's level needs this anchor. Default: none.
+    #[serde(default)]
+    pub anchor: Option<String>,
 }
 
 fn default_smooth() -> String {
@@ -119,7 +158,7 @@ fn default_guess() -> String {
 #[serde(deny_unknown_fields)]
 pub struct TuneDef {
     /// delta_cl, delta_cd, delta_cm, delta_c_roll, delta_c_yaw, thrust_factor, alpha_bias (deg),
-    /// altitude_bias (ft); initial-state corrections initial_alpha, initial_beta (deg),
+    /// altitude_bias (ft), nz_bias, nx_bias (g); initial-state corrections initial_alpha, initial_beta (deg),
     /// initial_tas (kt), initial_p, initial_q, initial_r (deg/s).
     pub parameter: String,
     pub bounds: [f64; 2],
@@ -134,6 +173,9 @@ pub struct FitDef {
     /// Recorded controls that drive the model (elevator, aileron, rudder, throttle_1, throttle_2, flap, gear).
     pub drive: Vec<String>,
     pub compare: Vec<CompareDef>,
+    /// Controls the record lacks, scheduled from other evidence.
+    #[serde(default)]
+    pub schedule: Vec<ScheduleDef>,
     /// Recorded attitudes the silicon pilot tracks (seed 001: H processes as observer goals).
     #[serde(default)]
     pub goal: Vec<GoalDef>,
@@ -173,6 +215,9 @@ pub enum TuneParam {
     ThrustFactor,
     AlphaBias,
     AltitudeBias,
+    /// Accelerometer biases (normal, longitudinal), g.
+    NzBias,
+    NxBias,
     /// Corrections to the initial state taken from the record at the window start.
     InitialAlpha,
     InitialBeta,
@@ -216,6 +261,8 @@ impl TuneParam {
             "thrust_factor" => (TuneParam::ThrustFactor, 1.0),
             "alpha_bias" => (TuneParam::AlphaBias, std::f64::consts::PI / 180.0),
             "altitude_bias" => (TuneParam::AltitudeBias, 0.3048),
+            "nz_bias" => (TuneParam::NzBias, units::G0_M_S2),
+            "nx_bias" => (TuneParam::NxBias, units::G0_M_S2),
             "initial_alpha" => (TuneParam::InitialAlpha, std::f64::consts::PI / 180.0),
             "initial_beta" => (TuneParam::InitialBeta, std::f64::consts::PI / 180.0),
             "initial_tas" => (TuneParam::InitialTas, 0.514_444_444_444_444_5),
@@ -235,6 +282,8 @@ impl TuneParam {
             TuneParam::ThrustFactor => "thrust_factor",
             TuneParam::AlphaBias => "alpha_bias",
             TuneParam::AltitudeBias => "altitude_bias",
+            TuneParam::NzBias => "nz_bias",
+            TuneParam::NxBias => "nx_bias",
             TuneParam::InitialAlpha => "initial_alpha",
             TuneParam::InitialBeta => "initial_beta",
             TuneParam::InitialTas => "initial_tas",
@@ -250,6 +299,7 @@ impl TuneParam {
                 ("deg", std::f64::consts::PI / 180.0)
             }
             TuneParam::AltitudeBias => ("ft", 0.3048),
+            TuneParam::NzBias | TuneParam::NxBias => ("g", units::G0_M_S2),
             TuneParam::InitialTas => ("kt", 0.514_444_444_444_444_5),
             TuneParam::InitialP | TuneParam::InitialQ | TuneParam::InitialR => {
                 ("deg/s", std::f64::consts::PI / 180.0)
@@ -282,6 +332,8 @@ pub struct Reconstruction {
     pub node_times: Vec<f64>,
     pub axes: Vec<usize>,
     pub smooth_sigma: f64,
+    /// σ of the first wind node about its first guess, and that guess per axis.
+    pub anchor: Option<(f64, Vec<f64>)>,
     pub tune: Vec<(TuneParam, f64, f64)>,
     /// Initial state inputs from the record at t0.
     pub initial: InitialRecord,
@@ -319,8 +371,9 @@ pub struct InitialState {
     pub rates_rad_s: Vector3<f64>,
 }
 
-/// A saved point of the nominal run: time, state, actual controls, step count.
-type Checkpoint = (f64, StateVec, Controls, u64);
+/// A saved point of the nominal run: time, state, actual controls, step count,
+/// the pilot loops' integrators.
+type Checkpoint = (f64, StateVec, Controls, u64, Vec<f64>);
 
 /// One compared channel: variable, times, recorded and simulated values (display units).
 pub type Trace = (Var, Vec<f64>, Vec<f64>, Vec<f64>);
@@ -383,6 +436,17 @@ impl Reconstruction {
         m
     }
 
+    /// The identified bias of the sensor that records `var` (zero if none is tuned).
+    fn sensor_bias(&self, p: &DVector<f64>, var: Var) -> f64 {
+        match var {
+            Var::Alpha => self.bias(p, TuneParam::AlphaBias),
+            Var::PressureAlt | Var::AltMsl => self.bias(p, TuneParam::AltitudeBias),
+            Var::Nz => self.bias(p, TuneParam::NzBias),
+            Var::Nx => self.bias(p, TuneParam::NxBias),
+            _ => 0.0,
+        }
+    }
+
     fn bias(&self, p: &DVector<f64>, which: TuneParam) -> f64 {
         self.tune
             .iter()
@@ -408,8 +472,9 @@ impl Reconstruction {
     }
 
     /// The command at `t` in state `x`: the recorded controls plus the pilot
-    /// loops on the recorded attitudes.
-    pub fn command_at(&self, t: f64, x: &StateVec) -> Controls {
+    /// loops on the recorded attitudes, whose integrators (one per goal) then
+    /// advance by one step of `dt_s` (explicit Euler).
+    pub fn command_at(&self, t: f64, x: &StateVec, integrals: &mut [f64]) -> Controls {
         let mut u = self.command(t);
         if self.goals.is_empty() {
             return u;
@@ -421,7 +486,7 @@ impl Reconstruction {
             x[ix::QUAT + 3],
         ];
         let (phi, theta, psi) = crate::dynamics::model::euler_from_dcm(&ned_from_body(&q));
-        for g in &self.goals {
+        for (g, integral) in self.goals.iter().zip(integrals.iter_mut()) {
             let (value, rate) = match g.var {
                 Var::Phi => (phi, x[ix::RATES]),
                 Var::Theta => (theta, x[ix::RATES + 1]),
@@ -431,25 +496,30 @@ impl Reconstruction {
                 .times
                 .partition_point(|s| *s <= t)
                 .clamp(1, g.times.len().max(2) - 1);
-            let goal = if g.times.len() < 2 {
-                g.values.first().copied().unwrap_or(value)
+            let (goal, goal_rate) = if g.times.len() < 2 {
+                (g.values.first().copied().unwrap_or(value), 0.0)
             } else {
-                let f = ((t - g.times[i - 1]) / (g.times[i] - g.times[i - 1])).clamp(0.0, 1.0);
+                let span = g.times[i] - g.times[i - 1];
+                let f = ((t - g.times[i - 1]) / span).clamp(0.0, 1.0);
                 let d = g.values[i] - g.values[i - 1];
                 let d = if g.var == Var::Psi {
                     crate::pilot::wrap_angle(d)
                 } else {
                     d
                 };
-                g.values[i - 1] + d * f
+                (g.values[i - 1] + d * f, d / span)
             };
+            // the rate term damps the body rate, or with `track_rate` its difference
+            // from the recorded attitude's rate (the slope between its samples)
+            let rate = if g.track_rate { rate - goal_rate } else { rate };
             let mut err = value - goal;
             if g.var == Var::Psi {
                 err = crate::pilot::wrap_angle(err);
             }
             let now = g.control.get(&u);
             g.control
-                .set(&mut u, now + g.gain * err + g.rate_gain * rate);
+                .set(&mut u, now + g.gain * err + g.rate_gain * rate + *integral);
+            *integral += g.integral_gain * err * self.dt_s;
         }
         u
     }
@@ -505,8 +575,9 @@ impl Reconstruction {
         let every = ((1.0 / (rate_hz * dt)).round() as u64).max(1);
         let row = |o: &Outputs| vars.iter().map(|v| o[*v as usize]).collect::<Vec<f64>>();
         let mut rows = vec![row(&sim.outputs())];
+        let mut integrals = vec![0.0; self.goals.len()];
         while sim.time_s < self.duration_s - 1e-9 {
-            let u = self.command_at(sim.time_s, &sim.state);
+            let u = self.command_at(sim.time_s, &sim.state, &mut integrals);
             let failed = sim.step(&u).is_err();
             if failed || sim.steps().is_multiple_of(every) {
                 rows.push(row(&sim.outputs()));
@@ -526,10 +597,11 @@ impl Reconstruction {
     pub fn commands(&self, p: &DVector<f64>) -> (Vec<f64>, Vec<Controls>) {
         let model = self.model_for(p);
         let x0 = self.initial_state(&model, p);
-        let mut sim = Simulation::new(&model, x0, self.command_at(0.0, &x0), self.dt_s);
+        let mut sim = Simulation::new(&model, x0, self.command(0.0), self.dt_s);
         let (mut times, mut commands) = (Vec::new(), Vec::new());
+        let mut integrals = vec![0.0; self.goals.len()];
         while sim.time_s < self.duration_s - 1e-9 {
-            let u = self.command_at(sim.time_s, &sim.state);
+            let u = self.command_at(sim.time_s, &sim.state, &mut integrals);
             times.push(sim.time_s);
             commands.push(u);
             if sim.step(&u).is_err() {
@@ -543,15 +615,16 @@ impl Reconstruction {
     fn simulate(&self, p: &DVector<f64>, from: Option<(&Checkpoint, &Run)>) -> Run {
         let model = self.model_for(p);
         let dt = self.dt_s;
-        let (mut sim, start_t) = match from {
+        let (mut sim, start_t, mut integrals) = match from {
             Some((cp, _)) => {
                 let mut s = Simulation::new(&model, cp.1, cp.2, dt);
                 s.resume_at(cp.0, cp.3);
-                (s, cp.0)
+                (s, cp.0, cp.4.clone())
             }
             None => (
                 Simulation::new(&model, self.initial_state(&model, p), self.command(0.0), dt),
                 0.0,
+                vec![0.0; self.goals.len()],
             ),
         };
         let mut simulated: Vec<Vec<f64>> = match from {
@@ -582,10 +655,16 @@ impl Reconstruction {
         }
         while sim.time_s < self.duration_s - 1e-9 {
             while node < self.node_times.len() && self.node_times[node] <= sim.time_s + 1e-9 {
-                checkpoints.push((sim.time_s, sim.state, sim.controls, sim.steps()));
+                checkpoints.push((
+                    sim.time_s,
+                    sim.state,
+                    sim.controls,
+                    sim.steps(),
+                    integrals.clone(),
+                ));
                 node += 1;
             }
-            let u = self.command_at(sim.time_s, &sim.state);
+            let u = self.command_at(sim.time_s, &sim.state, &mut integrals);
             if let Err(e) = sim.step(&u) {
                 diverged = Some(e.to_string());
                 break;
@@ -633,17 +712,11 @@ impl Reconstruction {
     }
 
     fn residuals(&self, p: &DVector<f64>, simulated: &[Vec<f64>]) -> DVector<f64> {
-        let alpha_bias = self.bias(p, TuneParam::AlphaBias);
-        let alt_bias = self.bias(p, TuneParam::AltitudeBias);
         let mut r = Vec::new();
         for (j, rf) in self.references.iter().enumerate() {
+            let bias = self.sensor_bias(p, rf.var);
             for (k, rec) in rf.values.iter().enumerate() {
-                let mut sim = simulated[j][k];
-                match rf.var {
-                    Var::Alpha => sim += alpha_bias,
-                    Var::PressureAlt | Var::AltMsl => sim += alt_bias,
-                    _ => {}
-                }
+                let sim = simulated[j][k] + bias;
                 let mut d = rec - sim;
                 if rf.var == Var::Psi || rf.var == Var::Track {
                     d = crate::pilot::wrap_angle(d);
@@ -655,6 +728,9 @@ impl Reconstruction {
         for a in 0..self.axes.len() {
             for k in 1..n {
                 r.push((p[a * n + k] - p[a * n + k - 1]) / self.smooth_sigma);
+            }
+            if let Some((sigma, guess)) = &self.anchor {
+                r.push((p[a * n] - guess[a]) / sigma);
             }
         }
         for (i, (_, lo, hi)) in self.tune.iter().enumerate() {
@@ -910,12 +986,14 @@ fn build(
             ControlId::Flap => Var::Flap,
             ControlId::Gear => Var::Gear,
             ControlId::ThrottleOf(0) => Var::Throttle1,
+            // all levers from one recorded lever (a legacy record with one engine parameter)
+            ControlId::Throttle => Var::Throttle1,
             ControlId::ThrottleOf(1) => Var::Throttle2,
             _ => {
                 return Err((
                     key,
                     format!(
-                        "'{name}' cannot be driven from a recording (expected elevator, aileron, rudder, flap, gear, throttle_1, throttle_2)"
+                        "'{name}' cannot be driven from a recording (expected elevator, aileron, rudder, flap, gear, throttle (all levers from throttle_1), throttle_1, throttle_2)"
                     ),
                 ));
             }
@@ -928,6 +1006,36 @@ fn build(
             return Err((key, format!("{var} has no samples in the window")));
         }
         drive.push((c, times, values));
+    }
+    for (k, sd) in fit.schedule.iter().enumerate() {
+        let key = format!("fit.schedule[{k}]");
+        let c = ControlId::from_name(&sd.control, n_engines).ok_or_else(|| {
+            (
+                format!("{key}.control"),
+                format!("unknown control '{}'", sd.control),
+            )
+        })?;
+        if drive.iter().any(|(d, _, _)| *d == c) {
+            return Err((
+                format!("{key}.control"),
+                format!("'{}' is already driven by the record", sd.control),
+            ));
+        }
+        let scale = units::parse_quantity_of(&format!("1 {}", sd.unit), c.dimension())
+            .map_err(|e| (format!("{key}.unit"), e.to_string()))?;
+        let increasing = sd.time_s.windows(2).all(|w| w[1] > w[0]);
+        if sd.time_s.is_empty()
+            || sd.time_s.len() != sd.values.len()
+            || !increasing
+            || sd.time_s.iter().chain(&sd.values).any(|v| !v.is_finite())
+        {
+            return Err((
+                key,
+                "time_s must increase and have one finite value per point".into(),
+            ));
+        }
+        let values = sd.values.iter().map(|v| v * scale).collect();
+        drive.push((c, sd.time_s.clone(), values));
     }
     let mut goals = Vec::new();
     for (k, g) in fit.goal.iter().enumerate() {
@@ -953,7 +1061,7 @@ fn build(
                 ));
             }
         };
-        if !(g.gain.is_finite() && g.rate_gain.is_finite()) {
+        if !(g.gain.is_finite() && g.rate_gain.is_finite() && g.integral_gain.is_finite()) {
             return Err((format!("{key}.gain"), "gains must be finite numbers".into()));
         }
         let ch = rec.by_var(g.channel).ok_or_else(|| {
@@ -971,6 +1079,8 @@ fn build(
             control,
             gain: g.gain,
             rate_gain: g.rate_gain,
+            integral_gain: g.integral_gain,
+            track_rate: g.track_rate,
             times,
             values,
         });
@@ -1027,10 +1137,24 @@ fn build(
     }
     let smooth_sigma = units::parse_quantity_of(&fit.wind.smoothness, Dimension::Velocity)
         .map_err(|e| ("fit.wind.smoothness".to_string(), e.to_string()))?;
+    if smooth_sigma.is_nan() || smooth_sigma <= 0.0 {
+        return Err(("fit.wind.smoothness".into(), "σ must be positive".into()));
+    }
+    let anchor_sigma = match &fit.wind.anchor {
+        None => None,
+        Some(text) => {
+            let s = units::parse_quantity_of(text, Dimension::Velocity)
+                .map_err(|e| ("fit.wind.anchor".to_string(), e.to_string()))?;
+            if s.is_nan() || s <= 0.0 {
+                return Err(("fit.wind.anchor".into(), "σ must be positive".into()));
+            }
+            Some(s)
+        }
+    };
     let mut tune = Vec::new();
     for (k, t) in fit.tune.iter().enumerate() {
         let (param, scale) = TuneParam::parse(&t.parameter).ok_or_else(|| {
-            (format!("fit.tune[{k}].parameter"), format!("unknown parameter '{}' (expected delta_cl, delta_cd, delta_cm, delta_c_roll, delta_c_yaw, thrust_factor, alpha_bias, altitude_bias)", t.parameter))
+            (format!("fit.tune[{k}].parameter"), format!("unknown parameter '{}' (expected delta_cl, delta_cd, delta_cm, delta_c_roll, delta_c_yaw, thrust_factor, alpha_bias, altitude_bias, nz_bias, nx_bias, initial_alpha, initial_beta, initial_tas, initial_p, initial_q, initial_r)", t.parameter))
         })?;
         let (lo, hi) = (t.bounds[0] * scale, t.bounds[1] * scale);
         if hi.is_nan() || hi <= lo {
@@ -1060,6 +1184,15 @@ fn build(
     if let crate::scenario::case::InitialCondition::Trim(req) = &case.initial {
         controls0.flap = req.config.flap;
         controls0.gear = req.config.gear;
+        // the surfaces a pilot loop moves start from the case's trim (the configured
+        // value a loop adds to when the record has no such surface)
+        if let Ok(trim) = crate::dynamics::trim::trim_airborne(&base, req) {
+            for g in &goals {
+                if !drive.iter().any(|(c, _, _)| *c == g.control) {
+                    g.control.set(&mut controls0, g.control.get(&trim.controls));
+                }
+            }
+        }
     }
     let problem = Reconstruction {
         base,
@@ -1071,6 +1204,7 @@ fn build(
         node_times,
         axes,
         smooth_sigma,
+        anchor: None,
         tune,
         initial,
         controls0,
@@ -1088,6 +1222,11 @@ fn build(
             }
         }
     }
+    let mut problem = problem;
+    problem.anchor = anchor_sigma.map(|s| {
+        let guess = (0..problem.axes.len()).map(|a| p0[a * n]).collect();
+        (s, guess)
+    });
     for (i, t) in fit.tune.iter().enumerate() {
         let (param, scale) = TuneParam::parse(&t.parameter).unwrap_or((TuneParam::DeltaCd, 1.0));
         let default = if param == TuneParam::ThrustFactor {
@@ -1167,6 +1306,22 @@ pub fn run(case_path: &Path, case: &Case) -> Result<FitOutcome, FileError> {
         .unwrap_or_else(|_| DMatrix::zeros(n, n));
     let sigma_of = |i: usize| cov[(i, i)].max(0.0).sqrt();
     let mut diagnostics = Vec::new();
+    let missing: Vec<&str> = [
+        (
+            !kin.horizontal,
+            "horizontal (no ground speed and track recorded)",
+        ),
+        (!kin.vertical, "vertical (no angle of attack recorded)"),
+    ]
+    .into_iter()
+    .filter_map(|(m, what)| m.then_some(what))
+    .collect();
+    if !missing.is_empty() {
+        diagnostics.push(format!(
+            "the wind triangle cannot estimate the {} wind: those components start from zero and come from the inverse dynamics alone",
+            missing.join(" or the ")
+        ));
+    }
     if rank < n {
         diagnostics.push(format!(
             "the Jacobian has rank {rank} of {n}: {} combination(s) of unknowns are not determined by the data (see the σ of each value)",
@@ -1241,11 +1396,7 @@ pub fn run(case_path: &Path, case: &Case) -> Result<FitOutcome, FileError> {
     // RMS of recorded − simulated (with the sensor biases of the parameters used), display units
     let rms = |run: &Run, p: &DVector<f64>, j: usize| {
         let r = &problem.references[j];
-        let bias = match r.var {
-            Var::Alpha => problem.bias(p, TuneParam::AlphaBias),
-            Var::PressureAlt | Var::AltMsl => problem.bias(p, TuneParam::AltitudeBias),
-            _ => 0.0,
-        };
+        let bias = problem.sensor_bias(p, r.var);
         let mut s = 0.0;
         let mut c = 0.0;
         for (k, rec) in r.values.iter().enumerate() {
@@ -1423,6 +1574,23 @@ fn s0_scenario(case_path: &Path, out: &FitOutcome) -> Result<String, String> {
                 .collect()
         })
         .unwrap_or_default();
+    // then the scheduled controls, in the order `build` appended them
+    let scheduled = doc
+        .get("fit")
+        .and_then(|f| f.get("schedule"))
+        .and_then(|d| d.as_array())
+        .map_or(0, |a| a.len());
+    let names: Vec<String> = names
+        .into_iter()
+        .chain(
+            doc.get("fit")
+                .and_then(|f| f.get("schedule"))
+                .and_then(|d| d.as_array())
+                .into_iter()
+                .flatten()
+                .filter_map(|e| e.get("control").and_then(|c| c.as_str()).map(String::from)),
+        )
+        .collect();
     let mut events = vec![table(vec![
         ("id", Value::String("E0".into())),
         ("name", Value::String("reconstruction window starts".into())),
@@ -1465,12 +1633,21 @@ fn s0_scenario(case_path: &Path, out: &FitOutcome) -> Result<String, String> {
             })
             .collect()
     };
+    let n_recorded = names.len() - prob.drive.len().min(names.len()).min(scheduled);
     let driven = prob
         .drive
         .iter()
         .zip(&names)
-        .filter(|((c, _, _), _)| !piloted.contains(c))
-        .map(|((c, t, v), n)| (*c, n.clone(), "recorded", t.clone(), v.clone()));
+        .enumerate()
+        .filter(|(_, ((c, _, _), _))| !piloted.contains(c))
+        .map(|(k, ((c, t, v), n))| {
+            let how = if k < n_recorded {
+                "recorded"
+            } else {
+                "scheduled"
+            };
+            (*c, n.clone(), how, t.clone(), v.clone())
+        });
     let all: Vec<ControlTable> = driven.chain(piloted_tables).collect();
     for (k, (c, name, how, times, values)) in all.iter().enumerate() {
         let angle = c.dimension() == Dimension::Angle;
@@ -1529,7 +1706,11 @@ fn s0_scenario(case_path: &Path, out: &FitOutcome) -> Result<String, String> {
         _ => Table::new(),
     };
     for (k, (param, _, _)) in prob.tune.iter().enumerate() {
-        if param.name().starts_with("initial_") {
+        // initial-state corrections are in [initial]; the accelerometer biases are
+        // the recorder's, not the model's
+        if param.name().starts_with("initial_")
+            || matches!(param, TuneParam::NzBias | TuneParam::NxBias)
+        {
             continue;
         }
         let (_, scale) = param.unit();

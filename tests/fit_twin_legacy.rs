@@ -1,0 +1,142 @@
+//! Legacy-record twin experiment (issue 5): seed 000's S5 (approach and
+//! go-around in the Table 8 wind shear W2) with ΔCD = +0.004 and thrust factor
+//! 0.96 (cases/twin-legacy-shear/truth/), flown by recon and recorded by the
+//! synthetic legacy DFDR (recorders/commuter-legacy-717.toml: pressure altitude,
+//! CAS, heading, nz, nx, pitch, roll, one power lever, flaps; no ground speed,
+//! track, position, AoA or surfaces) with noise and a +0.01 g normal
+//! accelerometer bias. The wind triangle can estimate nothing from such a
+//! record: the wind must come from the inverse dynamics.
+
+mod fit_twin_common;
+
+use fit_twin_common as twin;
+use recon::scenario::Case;
+
+fn case_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/twin-legacy-shear")
+}
+
+#[test]
+fn the_legacy_recording_is_made_by_recon_and_reproducible() {
+    let recorder =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("recorders/commuter-legacy-717.toml");
+    let bytes = twin::record(&case_dir(), &recorder);
+    let shipped = std::fs::read(case_dir().join("recording.dat")).unwrap();
+    assert!(
+        bytes == shipped,
+        "recording.dat is not what make_recording.sh makes from the truth: run it again"
+    );
+    // the legacy channels only
+    let map = recon::recording::RecorderMap::load(&recorder).unwrap();
+    let rec = recon::recording::import(&case_dir().join("recording.dat"), &map).unwrap();
+    use recon::vars::Var;
+    for v in [
+        Var::GroundSpeed,
+        Var::Track,
+        Var::Alpha,
+        Var::Elevator,
+        Var::Latitude,
+    ] {
+        assert!(
+            rec.by_var(v).is_none(),
+            "{v} must not be in a legacy record"
+        );
+    }
+}
+
+#[test]
+fn fit_finds_the_shear_from_a_legacy_record() {
+    let path = case_dir().join("case.toml");
+    let case = Case::load(&path).unwrap();
+    let out = recon::fit::run(&path, &case).unwrap();
+    let r = &out.report;
+    println!("{} after {} iterations", r.termination, r.iterations);
+    // the wind triangle saw nothing and says so
+    assert!(!r.kinematic_wind.horizontal && !r.kinematic_wind.vertical);
+    assert!(r.kinematic_wind.down.iter().all(|d| d.is_nan()));
+    assert!(
+        r.diagnostics
+            .iter()
+            .any(|d| d.contains("cannot estimate the horizontal") && d.contains("vertical")),
+        "{:?}",
+        r.diagnostics
+    );
+
+    // wind against the truth over the (all airborne) window, at the truth's 50 Hz
+    let flight = twin::truth(&case_dir());
+    let [n, e, d, horizontal] = twin::wind_rms(r, &flight, r.window_s[0], r.window_s[1]);
+    println!(
+        "wind RMS against the truth: north {n:.3}, east {e:.3}, down {d:.3}, horizontal {horizontal:.3} m/s"
+    );
+    // measured: north 1.33, east 0 (not identified; the truth has none), down 0.25 m/s.
+    // W2 swings the along-path wind by 20 m/s (a 14 m/s headwind to a 6 m/s tailwind).
+    assert!(horizontal <= 1.5, "horizontal {horizontal}");
+    assert!(d <= 0.7, "vertical {d}");
+
+    // the record is fitted: altitude ≤ 3 m (9.8 ft), CAS ≤ 1 m/s (1.94 kt), pitch ≤ 0.5°
+    let ch = |name: &str| r.channels.iter().find(|c| c.channel == name).unwrap();
+    assert!(
+        ch("pressure_altitude").rms_after < 9.8,
+        "{:?}",
+        ch("pressure_altitude")
+    );
+    assert!(ch("cas").rms_after < 1.94, "{:?}", ch("cas"));
+    assert!(ch("theta").rms_after < 0.5, "{:?}", ch("theta"));
+
+    // the hidden offsets, each within 3σ of its identified value
+    let tune = |name: &str| r.tuning.iter().find(|t| t.name == name).unwrap();
+    for (name, truth) in [
+        ("delta_cd", 0.004),
+        ("thrust_factor", 0.96),
+        ("nz_bias", 0.01),
+    ] {
+        let p = tune(name);
+        println!("{name} = {} ± {} (truth {truth})", p.value, p.sigma);
+        assert!(
+            (p.value - truth).abs() < 3.0 * p.sigma,
+            "{name}: {} ± {} vs truth {truth}",
+            p.value,
+            p.sigma
+        );
+    }
+
+    // S0 flies the fitted flight: the scheduled gear and the flown elevator and
+    // aileron (recorded pitch and bank through the pilot loops) as H processes
+    let dir = tempfile::tempdir().unwrap();
+    let s0_path = recon::fit::write(dir.path(), &path, &out).unwrap();
+    let s0_text = std::fs::read_to_string(&s0_path).unwrap();
+    assert!(s0_text.contains("scheduled gear"), "{s0_text}");
+    assert!(
+        !s0_text.contains("nz_bias"),
+        "a recorder bias is not a model tuning"
+    );
+    let s0 = Case::load(&s0_path).unwrap();
+    let (s0_flight, _, _) = recon::simulate::run(&s0).unwrap();
+    let st = twin::column(&s0_flight, recon::vars::Var::Time);
+    for (var, times, _, simulated) in &out.traces {
+        let Some(ci) = s0_flight.vars.iter().position(|v| v == var) else {
+            continue;
+        };
+        let values: Vec<f64> = s0_flight
+            .rows
+            .iter()
+            .map(|r| var.unit().from_si(r[ci]))
+            .collect();
+        let mut worst: f64 = 0.0;
+        for (tk, sim) in times.iter().zip(simulated) {
+            let mut d = twin::at(&st, &values, *tk) - sim;
+            if *var == recon::vars::Var::Psi {
+                d = (d + 180.0).rem_euclid(360.0) - 180.0;
+            }
+            worst = worst.max(d.abs());
+        }
+        // the same integration from the same state: agreement to rounding of S0's numbers
+        let tol = match var {
+            recon::vars::Var::PressureAlt => 0.05,                // ft
+            recon::vars::Var::Cas => 0.01,                        // kt
+            recon::vars::Var::Nz | recon::vars::Var::Nx => 0.002, // g
+            _ => 0.02,                                            // deg
+        };
+        assert!(worst < tol, "{var}: S0 differs from the fit by {worst}");
+    }
+}

@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Makes recording.dat, the synthetic FDR recording of the engine-out twin
+# experiment, with recon's own simulator and exporter: fly the hidden truth
+# (truth/truth.toml: seed 000's S2, left engine out at V_EF, in a crosswind),
+# then record it as the synthetic FDR would (recorders/commuter-fdr-717.toml: its rates and
+# resolutions, the noise and bias of truth/sensors.toml, seeded). The result is
+# reproducible byte for byte (tests/fit_twin_engine_out.rs checks it).
+set -euo pipefail
+cd "$(dirname "$0")"
+out="$(mktemp -d)"
+trap 'rm -rf "$out"' EXIT
+cargo run --quiet --release -- simulate truth/truth.toml --out "$out"
+cargo run --quiet --release -- export "$out/flight.csv" \
+    --recorder ../../recorders/commuter-fdr-717.toml \
+    --sensors truth/sensors.toml --out recording.dat

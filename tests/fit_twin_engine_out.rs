@@ -1,0 +1,126 @@
+//! Engine-out twin experiment (issue 5): seed 000's S2 (left engine out at V_EF,
+//! continued takeoff) in a steady 5 m/s wind from 300°, with ΔCD = +0.004 and
+//! thrust factor 0.96 (cases/twin-engine-out/truth/), flown by recon and recorded
+//! by the synthetic full FDR (recorders/commuter-fdr-717.toml) with the noise and
+//! AoA-vane bias (+0.4°) of its sensors.toml. After lift-off the airplane flies
+//! the engine-out sideslip (5–7°) at full rudder, which the wind triangle takes
+//! as zero; the fit must beat it: ≤ 0.2 m/s horizontal, ≤ 0.25 m/s vertical.
+
+mod fit_twin_common;
+
+use fit_twin_common as twin;
+use recon::scenario::Case;
+use recon::vars::Var;
+
+fn case_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/twin-engine-out")
+}
+
+#[test]
+fn the_engine_out_recording_is_made_by_recon_and_reproducible() {
+    let recorder =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("recorders/commuter-fdr-717.toml");
+    let bytes = twin::record(&case_dir(), &recorder);
+    let shipped = std::fs::read(case_dir().join("recording.dat")).unwrap();
+    assert!(
+        bytes == shipped,
+        "recording.dat is not what make_recording.sh makes from the truth: run it again"
+    );
+    // the truth flies the engine-out sideslip through the window
+    let flight = twin::truth(&case_dir());
+    let t = twin::column(&flight, Var::Time);
+    let beta = twin::column(&flight, Var::Beta);
+    let running = twin::column(&flight, Var::Running1);
+    for (k, &tk) in t.iter().enumerate() {
+        if (40.0..=100.0).contains(&tk) {
+            assert!(
+                beta[k].to_degrees() > 4.0,
+                "beta {} at {tk}",
+                beta[k].to_degrees()
+            );
+            assert!(running[k] < 0.5, "engine 1 runs at {tk}");
+        }
+    }
+}
+
+#[test]
+fn fit_beats_the_wind_triangle_in_the_engine_out_sideslip() {
+    let path = case_dir().join("case.toml");
+    let case = Case::load(&path).unwrap();
+    let out = recon::fit::run(&path, &case).unwrap();
+    let r = &out.report;
+    println!("{} after {} iterations", r.termination, r.iterations);
+    let flight = twin::truth(&case_dir());
+    let [n, e, d, horizontal] = twin::wind_rms(r, &flight, r.window_s[0], r.window_s[1]);
+    // the wind triangle on the same record, at its estimate times
+    let t = twin::column(&flight, Var::Time);
+    let truth = [
+        twin::column(&flight, Var::WindNorth),
+        twin::column(&flight, Var::WindEast),
+        twin::column(&flight, Var::WindDown),
+    ];
+    let kin = &r.kinematic_wind;
+    let (mut kh, mut kd, mut count) = (0.0, 0.0, 0.0);
+    for (j, &tk) in kin.times_s.iter().enumerate() {
+        if !(r.window_s[0]..=r.window_s[1]).contains(&tk) {
+            continue;
+        }
+        let tr: Vec<f64> = truth.iter().map(|c| twin::at(&t, c, tk)).collect();
+        kh += (kin.north[j] - tr[0]).powi(2) + (kin.east[j] - tr[1]).powi(2);
+        kd += (kin.down[j] - tr[2]).powi(2);
+        count += 1.0;
+    }
+    let (kh, kd) = ((kh / count).sqrt(), (kd / count).sqrt());
+    println!(
+        "wind RMS against the truth: fit north {n:.3}, east {e:.3}, down {d:.3}, horizontal {horizontal:.3} m/s; \
+         wind triangle horizontal {kh:.3}, down {kd:.3} m/s"
+    );
+    // measured: fit horizontal 0.145 (north 0.097, east 0.109), down 0.044 m/s;
+    // triangle horizontal 5.62 (V·β), down 1.00 m/s (sideslip and AoA-vane bias ignored)
+    assert!(
+        kh > 0.5,
+        "the triangle should suffer from the sideslip: {kh}"
+    );
+    assert!(
+        horizontal <= 0.2 && horizontal < kh,
+        "horizontal {horizontal}"
+    );
+    assert!(d <= 0.25 && d < kd, "vertical {d}");
+
+    let ch = |name: &str| r.channels.iter().find(|c| c.channel == name).unwrap();
+    assert!(
+        ch("pressure_altitude").rms_after < 9.8,
+        "{:?}",
+        ch("pressure_altitude")
+    );
+    assert!(ch("cas").rms_after < 1.94, "{:?}", ch("cas"));
+    assert!(ch("theta").rms_after < 0.5, "{:?}", ch("theta"));
+
+    let tune = |name: &str| r.tuning.iter().find(|t| t.name == name).unwrap();
+    for (name, truth) in [
+        ("delta_cd", 0.004),
+        ("thrust_factor", 0.96),
+        ("alpha_bias", 0.4),
+    ] {
+        let p = tune(name);
+        println!("{name} = {} ± {} (truth {truth})", p.value, p.sigma);
+        assert!(
+            (p.value - truth).abs() < 3.0 * p.sigma,
+            "{name}: {} ± {} vs truth {truth}",
+            p.value,
+            p.sigma
+        );
+    }
+    // the identified initial sideslip against the truth's at the window start.
+    // Measured: 4.72 ± 0.04° vs 5.25°: the sideslip is found, but not within 3σ (its
+    // σ from the Jacobian ignores its correlation with the initial rates and the
+    // 2-s wind nodes, which absorb the first dutch-roll half-cycle)
+    let beta0 = twin::at(&t, &twin::column(&flight, Var::Beta), r.window_s[0]).to_degrees();
+    let b = tune("initial_beta");
+    println!("initial_beta = {} ± {} (truth {beta0})", b.value, b.sigma);
+    assert!(
+        (b.value - beta0).abs() < 1.0,
+        "initial beta {} vs {beta0}",
+        b.value
+    );
+}

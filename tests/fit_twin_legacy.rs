@@ -140,3 +140,68 @@ fn fit_finds_the_shear_from_a_legacy_record() {
         assert!(worst < tol, "{var}: S0 differs from the fit by {worst}");
     }
 }
+
+#[test]
+fn schedule_and_anchor_errors_name_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = std::fs::read_to_string(case_dir().join("case.toml")).unwrap();
+    let abs = |rel: &str| case_dir().join(rel).display().to_string();
+    let text = src
+        .replace(
+            "\"../aircraft/commuter.toml\"",
+            &format!("\"{}\"", abs("../aircraft/commuter.toml")),
+        )
+        .replace(
+            "\"recording.dat\"",
+            &format!("\"{}\"", abs("recording.dat")),
+        )
+        .replace(
+            "\"../../recorders/commuter-legacy-717.toml\"",
+            &format!("\"{}\"", abs("../../recorders/commuter-legacy-717.toml")),
+        );
+    let schedule = "time_s = [37.2, 42.2], values = [1.0, 0.0]";
+    for (edit, needle) in [
+        (
+            (schedule, "time_s = [42.2, 37.2], values = [1.0, 0.0]"),
+            "fit.schedule[0]",
+        ),
+        (
+            (schedule, "time_s = [37.2], values = [1.0, 0.0]"),
+            "one finite value per point",
+        ),
+        (
+            ("control = \"gear\"", "control = \"flap\""),
+            "already driven by the record",
+        ),
+        (
+            ("control = \"gear\"", "control = \"gears\""),
+            "unknown control 'gears'",
+        ),
+        (
+            (schedule, "time_s = [37.2], values = [1.0], unit = \"kt\""),
+            "fit.schedule[0].unit",
+        ),
+        (
+            ("anchor = \"0.5 m/s\"", "anchor = \"0 m/s\""),
+            "fit.wind.anchor",
+        ),
+        (
+            ("anchor = \"0.5 m/s\"", "anchor = \"0.5 deg\""),
+            "fit.wind.anchor",
+        ),
+        (("integral_gain = 4.0", "integral_gain = nan"), "finite"),
+    ] {
+        assert!(text.contains(edit.0), "{}", edit.0);
+        let path = dir.path().join("case.toml");
+        std::fs::write(&path, text.replace(edit.0, edit.1)).unwrap();
+        let case = Case::load(&path).unwrap();
+        let err = recon::fit::run(&path, &case)
+            .err()
+            .expect("an error")
+            .to_string();
+        assert!(
+            err.contains(needle) && err.contains("case.toml"),
+            "{needle}: {err}"
+        );
+    }
+}

@@ -51,13 +51,15 @@ fn fit_finds_the_shear_from_a_legacy_record() {
     let out = recon::fit::run(&path, &case).unwrap();
     let r = &out.report;
     println!("{} after {} iterations", r.termination, r.iterations);
-    // the wind triangle saw nothing and says so
-    assert!(!r.kinematic_wind.horizontal && !r.kinematic_wind.vertical);
-    assert!(r.kinematic_wind.down.iter().all(|d| d.is_nan()));
+    // the wind triangle sees no horizontal wind and says so; its vertical wind
+    // comes from the α that gives the recorded nz (no AoA vane)
+    let kin = &r.kinematic_wind;
+    assert!(!kin.horizontal && kin.vertical);
+    assert!(kin.north.iter().all(|v| v.is_nan()));
     assert!(
         r.diagnostics
             .iter()
-            .any(|d| d.contains("cannot estimate the horizontal") && d.contains("vertical")),
+            .any(|d| d.contains("cannot estimate the horizontal") && !d.contains("vertical")),
         "{:?}",
         r.diagnostics
     );
@@ -65,9 +67,23 @@ fn fit_finds_the_shear_from_a_legacy_record() {
     // wind against the truth over the (all airborne) window, at the truth's 50 Hz
     let flight = twin::truth(&case_dir());
     let [n, e, d, horizontal] = twin::wind_rms(r, &flight, r.window_s[0], r.window_s[1]);
+    let t = twin::column(&flight, recon::vars::Var::Time);
+    let truth_down = twin::column(&flight, recon::vars::Var::WindDown);
+    let (mut kse, mut count) = (0.0, 0.0);
+    for (tk, down) in kin.times_s.iter().zip(&kin.down) {
+        if down.is_finite() && (r.window_s[0]..=r.window_s[1]).contains(tk) {
+            kse += (down - twin::at(&t, &truth_down, *tk)).powi(2);
+            count += 1.0;
+        }
+    }
+    let kd = (kse / count).sqrt();
     println!(
-        "wind RMS against the truth: north {n:.3}, east {e:.3}, down {d:.3}, horizontal {horizontal:.3} m/s"
+        "wind RMS against the truth: north {n:.3}, east {e:.3}, down {d:.3}, horizontal {horizontal:.3} m/s; load-factor triangle down {kd:.3} m/s"
     );
+    // measured: load-factor triangle down 0.60 m/s: a usable estimate, but as the
+    // first guess it sent the solver into a wrong minimum (cost 91,483 against 839
+    // from zero), so the case starts from zero and the fit must beat it
+    assert!(kd < 1.0 && d < kd, "vertical: fit {d}, triangle {kd}");
     // measured: north 1.33, east 0 (not identified; the truth has none), down 0.25 m/s.
     // W2 swings the along-path wind by 20 m/s (a 14 m/s headwind to a 6 m/s tailwind).
     assert!(horizontal <= 1.5, "horizontal {horizontal}");

@@ -14,6 +14,12 @@
 //! not either (α = θ − γ holds only in still air); those components come out
 //! as NaN (`horizontal`, `vertical` false), the fit starts them from zero, and
 //! the inverse dynamics have to find them (the fit report says so).
+//!
+//! Without an AoA the vertical wind can still be estimated from the normal
+//! accelerometer ([`vertical_from_load_factor`]): the α at which the aircraft's
+//! model gives the recorded nz (at the recorded TAS, attitude, lever and flaps)
+//! stands in for the vane. This needs the aircraft's lift curve besides the
+//! record (an error in it, e.g. a lift increment, is a steady vertical wind).
 
 use crate::dynamics::atmosphere::{self, Atmosphere};
 use crate::dynamics::model::{ned_from_body, quat_from_euler};
@@ -122,6 +128,56 @@ pub fn estimate(
         }
     }
     out
+}
+
+/// The α (rad) at which the aircraft gives a normal load factor: (recording time,
+/// TAS m/s, altitude m, (φ, θ, ψ) rad, nz m/s²) → α, None where it cannot.
+pub type AlphaOf<'a> = dyn Fn(f64, f64, f64, (f64, f64, f64), f64) -> Option<f64> + 'a;
+
+/// The vertical wind from the normal load factor where no AoA is recorded:
+/// W_down = −ḣ − V_air,down with V_air from TAS, attitude and
+/// α = `alpha_of(t, tas, altitude, (φ, θ, ψ), nz)` (the α at which the aircraft
+/// produces the recorded nz; None where it cannot). Inputs smoothed as in
+/// [`estimate`]. Returns the down component at `times` (NaN where not estimated).
+pub fn vertical_from_load_factor(
+    rec: &Recording,
+    atmosphere: &Atmosphere,
+    times: &[f64],
+    smooth_s: f64,
+    alpha_of: &AlphaOf<'_>,
+) -> Vec<f64> {
+    let half = 0.5 * smooth_s;
+    let altitude = rec.by_var(Var::PressureAlt);
+    times
+        .iter()
+        .map(|&t| {
+            let get = |v: Var| smoothed(rec, v, t, half);
+            let (Some(cas), Some(hp), Some(theta), Some(phi), Some(psi), Some(nz)) = (
+                get(Var::Cas),
+                get(Var::PressureAlt),
+                get(Var::Theta),
+                get(Var::Phi),
+                get(Var::Psi),
+                get(Var::Nz),
+            ) else {
+                return f64::NAN;
+            };
+            let h = geometric_altitude(atmosphere, atmosphere::pressure_at_pressure_altitude(hp));
+            let tas = atmosphere::tas_from_cas(cas, &atmosphere.at(h));
+            let Some(alpha) = alpha_of(t, tas, h, (phi, theta, psi), nz) else {
+                return f64::NAN;
+            };
+            let r = ned_from_body(&quat_from_euler(phi, theta, psi));
+            let v_air = r * (Vector3::new(alpha.cos(), 0.0, alpha.sin()) * tas);
+            match (
+                altitude.and_then(|c| c.value_at(t + half)),
+                altitude.and_then(|c| c.value_at(t - half)),
+            ) {
+                (Some(a), Some(b)) if smooth_s > 0.0 => -(a - b) / smooth_s - v_air.z,
+                _ => f64::NAN,
+            }
+        })
+        .collect()
 }
 
 /// Geometric height at which the case atmosphere has pressure `p` (bisection).

@@ -549,6 +549,50 @@ impl Reconstruction {
         }
     }
 
+    /// The α (rad) at which the base model, at TAS `tas_m_s`, altitude
+    /// `altitude_m`, attitude `euler` and the commanded controls at case time
+    /// `t`, gives the normal load factor `nz` (m/s²): bisection over −5…20°
+    /// (nz rises with α there). None outside that range.
+    pub fn alpha_for_load_factor(
+        &self,
+        t: f64,
+        tas_m_s: f64,
+        altitude_m: f64,
+        euler: (f64, f64, f64),
+        nz: f64,
+    ) -> Option<f64> {
+        let model = &self.base;
+        let u = self.command(t);
+        let pos = Vector3::new(0.0, 0.0, model.env.plane.origin.elevation_m - altitude_m);
+        let spool = steady_spool(&u, model.n_engines());
+        let nz_at = |alpha: f64| {
+            let x = crate::simulate::state_from_air_data(
+                model,
+                &pos,
+                tas_m_s,
+                alpha,
+                0.0,
+                euler,
+                &Vector3::zeros(),
+                spool,
+            );
+            model.outputs(t, &x, &u)[Var::Nz as usize] - nz
+        };
+        let (mut lo, mut hi) = (-5.0_f64.to_radians(), 20.0_f64.to_radians());
+        if !(nz_at(lo) < 0.0 && nz_at(hi) > 0.0) {
+            return None;
+        }
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            if nz_at(mid) < 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        Some(0.5 * (lo + hi))
+    }
+
     fn initial_state(&self, model: &Model, p: &DVector<f64>) -> StateVec {
         let i = self.initial_state_at(p);
         let pos = Vector3::new(0.0, 0.0, model.env.plane.origin.elevation_m - i.altitude_m);
@@ -1211,6 +1255,19 @@ fn build(
         max_iterations: fit.max_iterations,
         field: fit.wind.field,
     };
+    // no AoA: the vertical wind triangle from the α that gives the recorded nz
+    let mut kin = kin;
+    if !kin.vertical && rec.by_var(Var::Nz).is_some() {
+        let alpha_of = |t: f64, tas: f64, h: f64, euler: (f64, f64, f64), nz: f64| {
+            problem.alpha_for_load_factor(t - t0, tas, h, euler, nz)
+        };
+        kin.down = kinematic::vertical_from_load_factor(rec, atm, &kin_times, 2.0, &alpha_of);
+        kin.vertical = kin.down.iter().any(|d| d.is_finite());
+        kin.method.push_str(
+            "; no AoA recorded: vertical from the alpha at which the model gives the recorded nz \
+             (recorded TAS, attitude, levers, flaps; the case's trim elevator)",
+        );
+    }
     let mut p0 = DVector::zeros(problem.n_params());
     let n = problem.node_times.len();
     if fit.wind.initial == "kinematic" {

@@ -241,16 +241,15 @@ fn bad_input_names_file_and_line() {
     assert!(bad(&text).contains("gives 6 branches"), "{}", bad(&text));
 }
 
-/// Grows seed trees 1–8 (all but tree 9, whose factor Φ14 names a procedure P2
-/// that S7 does not have) with the CLI entry point and checks every branch of
-/// Table 13's N(F) is stored. Slow (about 2.5 minutes on two cores): `cargo test
-/// --test tree_forest -- --ignored`.
+/// Grows the whole seed forest (trees 1–9) with the CLI entry point and checks
+/// every branch of Table 13's N(F) is stored. Slow (minutes on two cores):
+/// `cargo test --test tree_forest -- --ignored`.
 #[test]
 #[ignore]
-fn seed_forest_grows_trees_1_to_8() {
+fn seed_forest_grows_all_nine_trees() {
     let out = tmp("seed");
     let _ = std::fs::remove_dir_all(&out);
-    let ids = ["T1", "T2", "T3", "T4", "T5", "T6", "T7", "T8"];
+    let ids = ["T1", "T2", "T3", "T4", "T5", "T6", "T7", "T8", "T9"];
     let args = recon::tree::TreeArgs {
         forest: seed_dir().join("forest.toml"),
         trees: ids.iter().map(|s| s.to_string()).collect(),
@@ -270,11 +269,11 @@ fn seed_forest_grows_trees_1_to_8() {
         .iter()
         .map(|id| store.branches(id).unwrap().len())
         .collect();
-    assert_eq!(counts, [225, 90, 260, 195, 234, 450, 264, 450]);
+    assert_eq!(counts, [225, 90, 260, 195, 234, 450, 264, 450, 147]);
 }
 
-/// A branch's place in the order safest → worst: the categories I … V, then a
-/// branch that diverged after flying into the ground (below the terrain).
+/// A branch's place in the order safest → worst: the categories I … V (a
+/// terrain impact is V), then a branch that diverged below the terrain.
 fn severity(b: &BranchRecord) -> u8 {
     match (b.category, b.status) {
         (Some(c), _) => c as u8,
@@ -329,9 +328,11 @@ fn engine_out_go_around_steeper_path_is_worse() {
         assert!(severity(at(k, 0)) <= severity(at(k, 1)), "k_w {k_w}");
         assert!(severity(at(k, 1)) <= severity(at(k, 2)), "k_w {k_w}");
         for t in 1..3 {
-            let m = &at(k, t).metrics;
+            let b = at(k, t);
+            let m = &b.metrics;
             assert!(m.min_ias_km_h.unwrap() < 142.0, "k_w {k_w}: {m:?}");
-            assert!(m.min_height_agl_m.unwrap() < 0.0, "k_w {k_w}: {m:?}");
+            assert_eq!(b.status, BranchStatus::TerrainImpact, "k_w {k_w}: {m:?}");
+            assert_eq!(b.category, Some(SafetyCategory::V));
         }
     }
     // (2) θ_G = 1° in the weakest shear keeps its speed and is strictly safer than 7°
@@ -350,4 +351,122 @@ fn engine_out_go_around_steeper_path_is_worse() {
     // (3) at θ_G = 1° a stronger shear is never safer
     assert!(severity(at(0, 0)) <= severity(at(1, 0)));
     assert!(severity(at(1, 0)) <= severity(at(2, 0)));
+}
+
+/// The seed forest loads and every one of its nine trees binds to its baseline
+/// case and constraints (tree 9: Φ14 Δδe names S7's P2 "elevator → up").
+#[test]
+fn seed_forest_binds_every_tree() {
+    let forest = Forest::load(&seed_dir().join("forest.toml")).unwrap();
+    let config = CategoryConfig::load(forest.categories_path.as_ref().unwrap()).unwrap();
+    for plan in &forest.trees {
+        let case = Case::load(&plan.case_path).unwrap();
+        let path = plan
+            .constraints_path
+            .as_ref()
+            .unwrap_or(&forest.constraints_path);
+        let constraints = load_constraints(path).unwrap();
+        TreeRun::new(plan, &case, &constraints, &config)
+            .unwrap_or_else(|e| panic!("tree {}: {e}", plan.id));
+    }
+}
+
+/// The first time `x` falls through `level` between two samples (the later one
+/// with `gate` true), linearly interpolated.
+fn crossing_s(t: &[f64], x: &[f64], level: f64, gate: impl Fn(usize) -> bool) -> Option<f64> {
+    (1..t.len()).find_map(|i| {
+        (gate(i) && x[i - 1] > level && x[i] <= level)
+            .then(|| t[i - 1] + (t[i] - t[i - 1]) * (x[i - 1] - level) / (x[i - 1] - x[i]))
+    })
+}
+
+/// Terrain impact → category V. Checked against the untruncated flight of the
+/// same branch (flown again with `recon::simulate::run`): a tree-6 branch with
+/// θ_G = 7° (beyond one engine: it stalls and sinks, gear up from E12) ends at
+/// the instant its retracted airframe reaches the terrain — the lowest gear
+/// contact point (`radio_altitude`) crossing 0 with the gear up — to within one
+/// output sample (0.1 s), and is V whatever its constraints said; a normal S7
+/// landing on its gear (tree 9's branch nearest the baseline: Ḣ_G −3.5 m/s, flare
+/// at 9 m with −10°, Ḣ_G1 −0.2 m/s) is not an impact: it stops at E99 after
+/// touchdown and the roll, with the CG above the terrain throughout, and is
+/// graded by its variables (its category is whatever they say: here nz at the
+/// touchdown, see README "Situational trees").
+#[test]
+fn terrain_impact_is_category_v_but_a_landing_is_not() {
+    // (1) into the ground
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/tree_s6_subgrid.toml");
+    let forest = Forest::load(&path).unwrap();
+    let plan = &forest.trees[0];
+    let case = Case::load(&plan.case_path).unwrap();
+    let constraints = load_constraints(&forest.constraints_path).unwrap();
+    let config = CategoryConfig::load(forest.categories_path.as_ref().unwrap()).unwrap();
+    let run = TreeRun::new(plan, &case, &constraints, &config).unwrap();
+    let branches = plan.branches();
+    let steep = &branches[2]; // k_w 0.25, θ_G 7°
+    assert!((steep.values_si[2] - 7f64.to_radians()).abs() < 1e-12);
+    let rec = run.run_branch(steep, &mut run.grader(), false);
+    assert_eq!(rec.status, BranchStatus::TerrainImpact, "{:?}", rec.reason);
+    assert_eq!(rec.category, Some(SafetyCategory::V));
+    let reason = rec.reason.clone().unwrap();
+    let t_reason: f64 = reason
+        .strip_prefix("terrain impact at t = ")
+        .and_then(|r| r.strip_suffix(" s"))
+        .unwrap_or_else(|| panic!("{reason}"))
+        .parse()
+        .unwrap();
+    assert!(
+        (rec.simulated_s - t_reason).abs() < 0.005,
+        "{}",
+        rec.simulated_s
+    );
+    let (flight, _, _) = recon::simulate::run(&run.case_of(steep)).unwrap();
+    let t = flight.column(recon::vars::Var::Time).unwrap();
+    let radio = flight.column(recon::vars::Var::RadioAlt).unwrap();
+    let gear = flight.column(recon::vars::Var::Gear).unwrap();
+    let t_cross =
+        crossing_s(&t, &radio, 0.0, |i| gear[i] < 0.5).expect("never reached the terrain");
+    assert!(
+        t_reason >= t_cross - 1e-6 && t_reason <= t_cross + 0.1 + 0.005,
+        "impact {t_reason} s, radio altitude crosses 0 at {t_cross} s"
+    );
+    assert!(
+        rec.event_times
+            .iter()
+            .all(|(_, e)| e.is_none_or(|e| e <= t_reason))
+    );
+    assert!(
+        rec.metrics.min_height_agl_m.unwrap() > -1.0,
+        "{:?}",
+        rec.metrics
+    );
+
+    // (2) a normal landing
+    let seed = Forest::load(&seed_dir().join("forest.toml")).unwrap();
+    let t9 = seed.trees.iter().find(|t| t.id == "T9").unwrap();
+    let case = Case::load(&t9.case_path).unwrap();
+    let constraints = load_constraints(t9.constraints_path.as_ref().unwrap()).unwrap();
+    let run = TreeRun::new(t9, &case, &constraints, &config).unwrap();
+    let near = |a: f64, b: f64| (a - b).abs() < 1e-9;
+    let branch = t9
+        .branches()
+        .into_iter()
+        .find(|b| {
+            near(b.values_si[0], -3.5)
+                && near(b.values_si[1], 9.0)
+                && near(b.values_si[2], (-10f64).to_radians())
+                && near(b.values_si[3], -0.2)
+        })
+        .unwrap();
+    let rec = run.run_branch(&branch, &mut run.grader(), false);
+    assert_eq!(rec.status, BranchStatus::Stopped, "{:?}", rec.reason);
+    assert_eq!(rec.reason, None);
+    assert!(rec.category.is_some());
+    let event = |id: &str| rec.event_times.iter().find(|(e, _)| e == id).unwrap().1;
+    let touchdown = event("E24").expect("no touchdown");
+    assert!(event("E99").unwrap() > touchdown);
+    assert!(
+        rec.metrics.min_height_agl_m.unwrap() > 1.0,
+        "{:?}",
+        rec.metrics
+    );
 }

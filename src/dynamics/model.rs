@@ -39,6 +39,9 @@ pub mod ix {
 
 /// Number of vocabulary variables.
 pub const N_VARS: usize = vars::ALL.len();
+/// Gear position (0 up, 1 down) above which the struts are down and locked and
+/// carry the airplane; below it no strut touches the ground.
+pub const GEAR_DOWN_LOCKED: f64 = 0.99;
 /// Values of every vocabulary variable, SI, indexed by `Var as usize`.
 pub type Outputs = [f64; N_VARS];
 
@@ -405,7 +408,7 @@ impl Model {
         let mut f_gear = Vector3::zeros();
         let mut m_gear = Vector3::zeros();
         let mut loads = [0.0; 3];
-        let gear_down = u.gear > 0.99;
+        let gear_down = u.gear > GEAR_DOWN_LOCKED;
         if height_agl < 20.0 {
             let body_x = r_nb.column(0).into_owned();
             let body_y = r_nb.column(1).into_owned();

@@ -865,12 +865,13 @@ fn tree_section(
     let summary = summarize(plan, records);
     page.heading(&format!("Tree {}: {}", plan.id, plan.name));
     page.para(&format!(
-        "Baseline {}; hypothesis {}; {} of {} branches stored, {:.2} h of flight; {} diverged, {} could not be flown.",
+        "Baseline {}; hypothesis {}; {} of {} branches stored, {:.2} h of flight; {} ended in a terrain impact (category V), {} diverged, {} could not be flown.",
         plan.case_path.display(),
         plan.hypothesis_text,
         summary.stored,
         summary.branches,
         summary.flight_hours,
+        summary.terrain_impacts,
         summary.diverged,
         summary.failed
     ));

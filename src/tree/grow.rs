@@ -14,10 +14,14 @@
 //!   keyed and read back by branch id;
 //! - a branch that diverges, or cannot even start (e.g. no trim), is a
 //!   result, not an error: it is stored grey with its reason and the tree
-//!   goes on.
+//!   goes on;
+//! - a branch whose airframe meets the terrain ends there, category V (an
+//!   accident, seed 000 Table 1 "catastrophic"), whatever the constraints
+//!   said until then: see [`terrain_impact_index`] for the criterion.
 
 use super::factor::Target;
 use super::forest::{Branch, TreePlan};
+use crate::dynamics::model::GEAR_DOWN_LOCKED;
 use crate::files::FileError;
 use crate::safety::{
     CategoryConfig, ConstraintSet, Grader, PartialSpectrum, SafetyCategory, Series, Spectrum,
@@ -66,6 +70,9 @@ pub enum BranchStatus {
     TimeLimit,
     /// The simulation diverged (stored grey with its reason).
     Diverged,
+    /// The airframe met the terrain (see [`terrain_impact_index`]): the flight
+    /// ends at that instant and the branch is category V.
+    TerrainImpact,
     /// The run could not start (e.g. no trim) or its flight could not be graded.
     Failed,
 }
@@ -77,6 +84,7 @@ impl BranchStatus {
             BranchStatus::Stopped => "stopped",
             BranchStatus::TimeLimit => "time_limit",
             BranchStatus::Diverged => "diverged",
+            BranchStatus::TerrainImpact => "terrain_impact",
             BranchStatus::Failed => "failed",
         }
     }
@@ -132,12 +140,15 @@ pub struct TreeRun {
     pub config: CategoryConfig,
 }
 
-/// Variables the metrics and the track need.
-const METRIC_VARS: [Var; 9] = [
+/// Variables the metrics, the track and the terrain-impact rule need.
+const METRIC_VARS: [Var; 12] = [
     Var::Time,
     Var::North,
     Var::East,
     Var::HeightAgl,
+    Var::RadioAlt,
+    Var::Gear,
+    Var::OnGround,
     Var::Alpha,
     Var::Phi,
     Var::Ias,
@@ -230,7 +241,7 @@ impl TreeRun {
             track: crate::report::Track::default(),
             trajectory_enu_m: Vec::new(),
         };
-        let (flight, summary, _log) = match simulate::run(&case) {
+        let (mut flight, summary, _log) = match simulate::run(&case) {
             Ok(r) => r,
             Err(e) => {
                 record.reason = Some(e.to_string());
@@ -258,6 +269,18 @@ impl TreeRun {
         };
         record.status = status;
         record.reason = reason;
+        let impact_s = terrain_impact_index(&flight).and_then(|i| {
+            flight.rows.truncate(i + 1);
+            flight.column(Var::Time).and_then(|t| t.last().copied())
+        });
+        if let Some(t_impact) = impact_s {
+            record.status = BranchStatus::TerrainImpact;
+            record.reason = Some(format!("terrain impact at t = {t_impact:.2} s"));
+            record.simulated_s = t_impact;
+            for (_, t) in &mut record.event_times {
+                *t = t.filter(|x| *x <= t_impact);
+            }
+        }
         record.metrics = metrics(&flight);
         record.track = crate::report::Track::from_flight(&flight);
         record.trajectory_enu_m =
@@ -274,10 +297,10 @@ impl TreeRun {
             Ok(g) => {
                 record.integral = g.integral;
                 record.partial = g.partial;
-                record.category = if status == BranchStatus::Diverged {
-                    None
-                } else {
-                    g.category
+                record.category = match record.status {
+                    BranchStatus::Diverged => None,
+                    BranchStatus::TerrainImpact => Some(SafetyCategory::V),
+                    _ => g.category,
                 };
             }
             Err(e) => {
@@ -294,6 +317,40 @@ impl TreeRun {
         record.wall_s = started.elapsed().as_secs_f64();
         record
     }
+}
+
+/// The first sample at which the airframe meets the terrain, if any.
+///
+/// The criterion (seed 000 gives none; the trees need one because Table 12
+/// monitors no height): at a sample, either
+/// - the gear is not down and locked (`gear` ≤ [`GEAR_DOWN_LOCKED`]: no strut
+///   can carry the airplane, src/dynamics/model.rs) and the lowest gear contact
+///   point, taken at its extended position and with the actual attitude
+///   (`radio_altitude`), is at or below the terrain. The retracted gear, belly
+///   and nacelles are all above that point, so this is the moment the airframe
+///   reaches the terrain to within the strut length (at most ~0.5 s early at a
+///   sink rate of 2 m/s); or
+/// - the centre of gravity itself is at or below the terrain (`height_agl` ≤ 0),
+///   whatever the gear: the struts could not hold it.
+///
+/// With the gear down a wheel touches (and its strut pushes back) long before
+/// the CG can reach the terrain, so a landing on the gear, however hard, is not
+/// an impact: it is graded by its variables (nz, ϑ, Ḣ, …) like any flight.
+/// Wing-tip or propeller strikes in a steep bank are not detected (the aircraft
+/// definition has no such contact points).
+pub fn terrain_impact_index(flight: &crate::simulate::Flight) -> Option<usize> {
+    let col = |v: Var| flight.vars.iter().position(|x| *x == v);
+    let h = col(Var::HeightAgl);
+    let (radio, gear) = (col(Var::RadioAlt), col(Var::Gear));
+    flight.rows.iter().position(|row| {
+        let at = |j: Option<usize>| j.and_then(|j| row.get(j).copied());
+        let cg_in_terrain = at(h).is_some_and(|h| h <= 0.0);
+        let airframe_at_terrain = match (at(radio), at(gear)) {
+            (Some(r), Some(g)) => g <= GEAR_DOWN_LOCKED && r <= 0.0,
+            _ => false,
+        };
+        cg_in_terrain || airframe_at_terrain
+    })
 }
 
 fn metrics(flight: &crate::simulate::Flight) -> Metrics {

@@ -34,6 +34,8 @@ pub struct TreeSummary {
     /// Branches per category code ("I", "II-a", …, "grey").
     pub counts: BTreeMap<String, usize>,
     pub diverged: usize,
+    /// Branches that ended in a terrain impact (all category V).
+    pub terrain_impacts: usize,
     pub failed: usize,
     /// Categories IV and V.
     pub hazards: Vec<Combination>,
@@ -103,6 +105,10 @@ pub fn summarize(plan: &TreePlan, records: &[BranchRecord]) -> TreeSummary {
             .iter()
             .filter(|r| r.status == BranchStatus::Diverged)
             .count(),
+        terrain_impacts: records
+            .iter()
+            .filter(|r| r.status == BranchStatus::TerrainImpact)
+            .count(),
         failed: records
             .iter()
             .filter(|r| r.status == BranchStatus::Failed)
@@ -157,8 +163,13 @@ impl TreeSummary {
         let _ = writeln!(s, "  case {}  hypothesis {}", self.case, self.hypothesis);
         let _ = writeln!(
             s,
-            "  branches {} planned, {} stored; {:.2} h of flight; {} diverged, {} failed",
-            self.branches, self.stored, self.flight_hours, self.diverged, self.failed
+            "  branches {} planned, {} stored; {:.2} h of flight; {} terrain impacts, {} diverged, {} failed",
+            self.branches,
+            self.stored,
+            self.flight_hours,
+            self.terrain_impacts,
+            self.diverged,
+            self.failed
         );
         let counts: Vec<String> = SafetyCategory::ALL
             .iter()

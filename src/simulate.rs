@@ -252,6 +252,16 @@ pub fn initial_state(
 
 /// Runs a case to its stop event, its duration, or divergence.
 pub fn run(case: &Case) -> Result<(Flight, RunSummary, RunLog), SimError> {
+    run_until(case, |_| false)
+}
+
+/// [`run`], ending early after the first recorded sample for which `end`
+/// returns true (e.g. a tree branch's terrain impact); the summary's status is
+/// then what the scenario had reached at that time.
+pub fn run_until(
+    case: &Case,
+    mut end: impl FnMut(&Outputs) -> bool,
+) -> Result<(Flight, RunSummary, RunLog), SimError> {
     let model = model_of(case);
     let (x0, u0, initial) = initial_state(case, &model)?;
     let started = Instant::now();
@@ -316,6 +326,9 @@ pub fn run(case: &Case) -> Result<(Flight, RunSummary, RunLog), SimError> {
         if step % every == 0 {
             o = sim.outputs();
             record(&o, &mut flight);
+            if end(&o) {
+                break;
+            }
         } else {
             o = sim.observe_and_keep();
         }

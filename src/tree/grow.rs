@@ -17,7 +17,7 @@
 //!   goes on;
 //! - a branch whose airframe meets the terrain ends there, category V (an
 //!   accident, seed 000 Table 1 "catastrophic"), whatever the constraints
-//!   said until then: see [`terrain_impact_index`] for the criterion.
+//!   said until then: see [`is_terrain_impact`] for the criterion.
 
 use super::factor::Target;
 use super::forest::{Branch, TreePlan};
@@ -70,7 +70,7 @@ pub enum BranchStatus {
     TimeLimit,
     /// The simulation diverged (stored grey with its reason).
     Diverged,
-    /// The airframe met the terrain (see [`terrain_impact_index`]): the flight
+    /// The airframe met the terrain (see [`is_terrain_impact`]): the flight
     /// ends at that instant and the branch is category V.
     TerrainImpact,
     /// The run could not start (e.g. no trim) or its flight could not be graded.
@@ -140,15 +140,12 @@ pub struct TreeRun {
     pub config: CategoryConfig,
 }
 
-/// Variables the metrics, the track and the terrain-impact rule need.
-const METRIC_VARS: [Var; 12] = [
+/// Variables the metrics and the track need.
+const METRIC_VARS: [Var; 9] = [
     Var::Time,
     Var::North,
     Var::East,
     Var::HeightAgl,
-    Var::RadioAlt,
-    Var::Gear,
-    Var::OnGround,
     Var::Alpha,
     Var::Phi,
     Var::Ias,
@@ -241,7 +238,19 @@ impl TreeRun {
             track: crate::report::Track::default(),
             trajectory_enu_m: Vec::new(),
         };
-        let (mut flight, summary, _log) = match simulate::run(&case) {
+        let mut impact_s = None;
+        let ended_by_impact = |o: &crate::dynamics::model::Outputs| {
+            let hit = is_terrain_impact(
+                o[Var::HeightAgl as usize],
+                o[Var::RadioAlt as usize],
+                o[Var::Gear as usize],
+            );
+            if hit {
+                impact_s = Some(o[Var::Time as usize]);
+            }
+            hit
+        };
+        let (flight, summary, _log) = match simulate::run_until(&case, ended_by_impact) {
             Ok(r) => r,
             Err(e) => {
                 record.reason = Some(e.to_string());
@@ -269,10 +278,6 @@ impl TreeRun {
         };
         record.status = status;
         record.reason = reason;
-        let impact_s = terrain_impact_index(&flight).and_then(|i| {
-            flight.rows.truncate(i + 1);
-            flight.column(Var::Time).and_then(|t| t.last().copied())
-        });
         if let Some(t_impact) = impact_s {
             record.status = BranchStatus::TerrainImpact;
             record.reason = Some(format!("terrain impact at t = {t_impact:.2} s"));
@@ -319,10 +324,13 @@ impl TreeRun {
     }
 }
 
-/// The first sample at which the airframe meets the terrain, if any.
+/// Whether the airframe meets the terrain at a sample with CG height above the
+/// terrain `height_agl_m`, lowest gear contact point height `radio_altitude_m`
+/// and gear position `gear` (0 up, 1 down); the tree ends a branch at the first
+/// such output sample.
 ///
 /// The criterion (seed 000 gives none; the trees need one because Table 12
-/// monitors no height): at a sample, either
+/// monitors no height): either
 /// - the gear is not down and locked (`gear` ≤ [`GEAR_DOWN_LOCKED`]: no strut
 ///   can carry the airplane, src/dynamics/model.rs) and the lowest gear contact
 ///   point, taken at its extended position and with the actual attitude
@@ -338,19 +346,8 @@ impl TreeRun {
 /// an impact: it is graded by its variables (nz, ϑ, Ḣ, …) like any flight.
 /// Wing-tip or propeller strikes in a steep bank are not detected (the aircraft
 /// definition has no such contact points).
-pub fn terrain_impact_index(flight: &crate::simulate::Flight) -> Option<usize> {
-    let col = |v: Var| flight.vars.iter().position(|x| *x == v);
-    let h = col(Var::HeightAgl);
-    let (radio, gear) = (col(Var::RadioAlt), col(Var::Gear));
-    flight.rows.iter().position(|row| {
-        let at = |j: Option<usize>| j.and_then(|j| row.get(j).copied());
-        let cg_in_terrain = at(h).is_some_and(|h| h <= 0.0);
-        let airframe_at_terrain = match (at(radio), at(gear)) {
-            (Some(r), Some(g)) => g <= GEAR_DOWN_LOCKED && r <= 0.0,
-            _ => false,
-        };
-        cg_in_terrain || airframe_at_terrain
-    })
+pub fn is_terrain_impact(height_agl_m: f64, radio_altitude_m: f64, gear: f64) -> bool {
+    height_agl_m <= 0.0 || (gear <= GEAR_DOWN_LOCKED && radio_altitude_m <= 0.0)
 }
 
 fn metrics(flight: &crate::simulate::Flight) -> Metrics {

@@ -341,11 +341,13 @@ pub fn run_until(
         .iter()
         .enumerate()
         .map(|(j, v)| {
-            let col = flight.rows.iter().map(|r| v.display(r[j]));
+            // the unit looked up once per variable, not once per sample (a string search)
+            let unit = v.unit();
+            let col = flight.rows.iter().map(|r| unit.from_si(r[j]));
             let (min, max) = col.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
                 (a.min(x), b.max(x))
             });
-            let last = flight.rows.last().map_or(f64::NAN, |r| v.display(r[j]));
+            let last = flight.rows.last().map_or(f64::NAN, |r| unit.from_si(r[j]));
             VarRange {
                 name: v.name(),
                 unit: v.spec().unit,

@@ -183,10 +183,10 @@ fn s7_landing_and_ground_roll() {
     assert!((e25 - e24 - 5.0).abs() < 0.05, "E25 - E24 = {}", e25 - e24);
     // From 100 m at 3.5 m/s the flare height 9 m comes after 91/3.5 = 26 s (flown 25.2 s).
     assert!((24.0..28.0).contains(&e21), "E21 at {e21}");
-    // Flare to touchdown: 9 m at a mean 1.5-3 m/s of sink, 3-12 s (flown: 7.7 s).
+    // Flare to touchdown: 9 m at a mean 1.5-3 m/s of sink, 3-12 s (flown with P2: 7.9 s).
     assert!((3.0..12.0).contains(&(e24 - e21)), "flare {}", e24 - e21);
     // Touchdown below the approach speed (idle from 9 m) and above the flaps-42 stall
-    // (125 km/h), at a sink rate under 2 m/s (flown: 145 km/h, 1.0 m/s).
+    // (125 km/h), at a sink rate under 2 m/s (flown with P2: 144 km/h, 1.8 m/s).
     let (v_td, w_td) = (
         value_at(&f, Var::Ias, e24),
         value_at(&f, Var::VerticalSpeed, e24 - 0.1),
@@ -199,7 +199,7 @@ fn s7_landing_and_ground_roll() {
     assert!(w_td > -2.0, "touchdown sink {w_td} m/s");
     // Stopping distance, touchdown to 30 km/h: 5 s of roll at ~140 km/h with spoilers only
     // (~190 m), then from ~37 m/s to 8 m/s at 2.5-5 m/s^2 (brakes at mu = 1 and reverse):
-    // 130-260 m; with the margins 250-600 m (flown: 416 m).
+    // 130-260 m; with the margins 250-600 m (flown with P2: 412 m).
     let roll = value_at(&f, Var::RunwayX, e27) - value_at(&f, Var::RunwayX, e24);
     assert!((250.0..600.0).contains(&roll), "roll {roll} m");
     // On the centreline (no wind), and the ground spoilers and brakes were used.

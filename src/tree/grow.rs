@@ -14,10 +14,14 @@
 //!   keyed and read back by branch id;
 //! - a branch that diverges, or cannot even start (e.g. no trim), is a
 //!   result, not an error: it is stored grey with its reason and the tree
-//!   goes on.
+//!   goes on;
+//! - a branch whose airframe meets the terrain ends there, category V (an
+//!   accident, seed 000 Table 1 "catastrophic"), whatever the constraints
+//!   said until then: see [`is_terrain_impact`] for the criterion.
 
 use super::factor::Target;
 use super::forest::{Branch, TreePlan};
+use crate::dynamics::model::GEAR_DOWN_LOCKED;
 use crate::files::FileError;
 use crate::safety::{
     CategoryConfig, ConstraintSet, Grader, PartialSpectrum, SafetyCategory, Series, Spectrum,
@@ -66,6 +70,9 @@ pub enum BranchStatus {
     TimeLimit,
     /// The simulation diverged (stored grey with its reason).
     Diverged,
+    /// The airframe met the terrain (see [`is_terrain_impact`]): the flight
+    /// ends at that instant and the branch is category V.
+    TerrainImpact,
     /// The run could not start (e.g. no trim) or its flight could not be graded.
     Failed,
 }
@@ -77,6 +84,7 @@ impl BranchStatus {
             BranchStatus::Stopped => "stopped",
             BranchStatus::TimeLimit => "time_limit",
             BranchStatus::Diverged => "diverged",
+            BranchStatus::TerrainImpact => "terrain_impact",
             BranchStatus::Failed => "failed",
         }
     }
@@ -230,7 +238,19 @@ impl TreeRun {
             track: crate::report::Track::default(),
             trajectory_enu_m: Vec::new(),
         };
-        let (flight, summary, _log) = match simulate::run(&case) {
+        let mut impact_s = None;
+        let ended_by_impact = |o: &crate::dynamics::model::Outputs| {
+            let hit = is_terrain_impact(
+                o[Var::HeightAgl as usize],
+                o[Var::RadioAlt as usize],
+                o[Var::Gear as usize],
+            );
+            if hit {
+                impact_s = Some(o[Var::Time as usize]);
+            }
+            hit
+        };
+        let (flight, summary, _log) = match simulate::run_until(&case, ended_by_impact) {
             Ok(r) => r,
             Err(e) => {
                 record.reason = Some(e.to_string());
@@ -258,6 +278,14 @@ impl TreeRun {
         };
         record.status = status;
         record.reason = reason;
+        if let Some(t_impact) = impact_s {
+            record.status = BranchStatus::TerrainImpact;
+            record.reason = Some(format!("terrain impact at t = {t_impact:.2} s"));
+            record.simulated_s = t_impact;
+            for (_, t) in &mut record.event_times {
+                *t = t.filter(|x| *x <= t_impact);
+            }
+        }
         record.metrics = metrics(&flight);
         record.track = crate::report::Track::from_flight(&flight);
         record.trajectory_enu_m =
@@ -274,10 +302,10 @@ impl TreeRun {
             Ok(g) => {
                 record.integral = g.integral;
                 record.partial = g.partial;
-                record.category = if status == BranchStatus::Diverged {
-                    None
-                } else {
-                    g.category
+                record.category = match record.status {
+                    BranchStatus::Diverged => None,
+                    BranchStatus::TerrainImpact => Some(SafetyCategory::V),
+                    _ => g.category,
                 };
             }
             Err(e) => {
@@ -294,6 +322,32 @@ impl TreeRun {
         record.wall_s = started.elapsed().as_secs_f64();
         record
     }
+}
+
+/// Whether the airframe meets the terrain at a sample with CG height above the
+/// terrain `height_agl_m`, lowest gear contact point height `radio_altitude_m`
+/// and gear position `gear` (0 up, 1 down); the tree ends a branch at the first
+/// such output sample.
+///
+/// The criterion (seed 000 gives none; the trees need one because Table 12
+/// monitors no height): either
+/// - the gear is not down and locked (`gear` ≤ [`GEAR_DOWN_LOCKED`]: no strut
+///   can carry the airplane, src/dynamics/model.rs) and the lowest gear contact
+///   point, taken at its extended position and with the actual attitude
+///   (`radio_altitude`), is at or below the terrain. The retracted gear, belly
+///   and nacelles are all above that point, so this is the moment the airframe
+///   reaches the terrain to within the strut length (at most ~0.5 s early at a
+///   sink rate of 2 m/s); or
+/// - the centre of gravity itself is at or below the terrain (`height_agl` ≤ 0),
+///   whatever the gear: the struts could not hold it.
+///
+/// With the gear down a wheel touches (and its strut pushes back) long before
+/// the CG can reach the terrain, so a landing on the gear, however hard, is not
+/// an impact: it is graded by its variables (nz, ϑ, Ḣ, …) like any flight.
+/// Wing-tip or propeller strikes in a steep bank are not detected (the aircraft
+/// definition has no such contact points).
+pub fn is_terrain_impact(height_agl_m: f64, radio_altitude_m: f64, gear: f64) -> bool {
+    height_agl_m <= 0.0 || (gear <= GEAR_DOWN_LOCKED && radio_altitude_m <= 0.0)
 }
 
 fn metrics(flight: &crate::simulate::Flight) -> Metrics {

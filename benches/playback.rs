@@ -55,12 +55,16 @@ fn long_flight() -> Flight {
 }
 
 fn branch(k: usize) -> BranchRecord {
-    let trajectory_enu_m = (0..241)
-        .map(|j| {
-            let t = j as f32 * 0.5;
-            [70.0 * t, (k as f32) * 0.5 * t, 10.0 * t]
-        })
-        .collect();
+    // 120 s at the tree's 0.5 s track step, with two recognised events
+    let times_s: Vec<f64> = (0..241).map(|j| j as f64 * 0.5).collect();
+    let track = recon::report::Track {
+        north_m: times_s.iter().map(|t| (k as f64) * 0.5 * t).collect(),
+        east_m: times_s.iter().map(|t| 70.0 * t).collect(),
+        height_agl_m: times_s.iter().map(|t| 10.0 * t).collect(),
+        up_m: times_s.iter().map(|t| 10.0 * t).collect(),
+        energy_height_m: times_s.iter().map(|t| 10.0 * t + 250.0).collect(),
+        times_s,
+    };
     BranchRecord {
         tree: format!("T{}", k % 9 + 1),
         branch: k,
@@ -71,13 +75,12 @@ fn branch(k: usize) -> BranchRecord {
         category: SafetyCategory::ALL.get(k % 7).copied(),
         integral: Spectrum::default(),
         partial: Vec::new(),
-        event_times: Vec::new(),
+        event_times: vec![("E5".into(), Some(12.5)), ("E99".into(), Some(120.0))],
         metrics: Metrics::default(),
         simulated_s: 120.0,
         wall_s: 0.0,
         flight_csv: None,
-        track: Default::default(),
-        trajectory_enu_m,
+        track,
     }
 }
 

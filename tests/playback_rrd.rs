@@ -397,7 +397,7 @@ fn tree_branches_are_line_strips_coloured_by_category() {
     assert_eq!(branches.len(), 6);
     let tree_entities: Vec<&String> = map
         .keys()
-        .filter(|(e, _)| e.starts_with("/tree/"))
+        .filter(|(e, _)| e.starts_with("/tree/") && !e.ends_with("/events"))
         .map(|(e, _)| e)
         .collect::<std::collections::BTreeSet<_>>()
         .into_iter()
@@ -426,5 +426,27 @@ fn tree_branches_are_line_strips_coloured_by_category() {
             "{entity}: {n} points for {} s",
             b.simulated_s
         );
+        // the branch's recognised events (from the store) as labelled points on it
+        let (t0, t1) = (b.track.times_s[0], *b.track.times_s.last().unwrap());
+        let recognised: Vec<(&String, f64)> = b
+            .event_times
+            .iter()
+            .filter_map(|(id, t)| t.filter(|t| (t0..=t1).contains(t)).map(|t| (id, t)))
+            .collect();
+        assert!(recognised.len() >= 2, "{entity}: {:?}", b.event_times);
+        let events = format!("{entity}/events");
+        assert_eq!(count(&map, &events, "Points3D:positions"), 1, "{events}");
+        let points = read_back(&rrd, &events, "Points3D:positions");
+        assert_eq!(points[0].as_array().unwrap().len(), recognised.len());
+        let labels = read_back(&rrd, &events, "Points3D:labels");
+        let labels: Vec<&str> = labels[0]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|l| l.as_str().unwrap())
+            .collect();
+        for ((id, t), label) in recognised.iter().zip(&labels) {
+            assert_eq!(*label, format!("{id} {t:.1} s"));
+        }
     }
 }

@@ -27,7 +27,7 @@ pub mod frame;
 pub mod tree;
 
 pub use flight::{write_fit, write_simulation};
-pub use tree::{TreePlayback, trajectory_enu_m};
+pub use tree::{TreePlayback, track_enu_m};
 
 use rerun::{RecordingStream, RecordingStreamBuilder, TimeColumn};
 use std::path::{Path, PathBuf};

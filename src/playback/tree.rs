@@ -1,51 +1,56 @@
 //! A situational tree in the playback (seed 000, Figure 8: the tree's
 //! branches in space, coloured by safety category): one static 3D line strip
-//! per branch under `/tree/<tree id>/<branch>`.
+//! per branch under `/tree/<tree id>/<branch>`, and the events the branch
+//! recognised as labelled points on its path under
+//! `/tree/<tree id>/<branch>/events` ("E5 12.3 s").
 //!
-//! Memory stays bounded whatever the tree's size: each branch's path is
-//! thinned to one point per [`TREE_POINT_SPACING_S`] when it is flown
-//! ([`trajectory_enu_m`], kept in its [`BranchRecord`] until the writer has
-//! logged it) and the stream writes it out as it goes.
+//! The path is the branch's [`crate::report::Track`] (one point every 0.5 s,
+//! the same one the store keeps and the report draws), so memory stays
+//! bounded whatever the tree's size, and the stream writes each branch out
+//! as it arrives.
 
-use super::frame::enu_from_north_east_alt;
 use super::{PlaybackError, Rrd, Written};
+use crate::report::Track;
 use crate::safety::SafetyCategory;
-use crate::simulate::Flight;
 use crate::tree::BranchRecord;
-use crate::vars::Var;
 use std::path::Path;
 
-/// Path points of a tree branch are at least this far apart in time, s
-/// (at 70 m/s: 35 m, a tenth of a 40°-bank turn's radius).
-pub const TREE_POINT_SPACING_S: f64 = 0.5;
-
-/// The variables a branch's path needs.
-pub const TRAJECTORY_VARS: [Var; 4] = [Var::Time, Var::North, Var::East, Var::AltMsl];
-
-/// The thinned path of a flight (ENU, m; see [`super::frame`]); empty if the
-/// flight does not record [`TRAJECTORY_VARS`]. The last sample is always kept.
-pub fn trajectory_enu_m(flight: &Flight, origin_elevation_m: f64) -> Vec<[f32; 3]> {
-    let (Some(t), Some(n), Some(e), Some(a)) = (
-        flight.column(Var::Time),
-        flight.column(Var::North),
-        flight.column(Var::East),
-        flight.column(Var::AltMsl),
-    ) else {
+/// The path of a track in the playback frame (ENU, m; see [`super::frame`]);
+/// empty when the track lacks its heights above the origin.
+pub fn track_enu_m(track: &Track) -> Vec<[f32; 3]> {
+    if track.up_m.len() != track.times_s.len() {
         return Vec::new();
-    };
-    let mut out = Vec::new();
-    let mut last_t = f64::NEG_INFINITY;
-    for k in 0..t.len() {
-        let p = enu_from_north_east_alt(n[k], e[k], a[k], origin_elevation_m);
-        if !t[k].is_finite() || !p.iter().all(|x| x.is_finite()) {
-            continue;
-        }
-        if t[k] - last_t >= TREE_POINT_SPACING_S - 1e-9 || k + 1 == t.len() {
-            out.push(p);
-            last_t = t[k];
-        }
     }
-    out
+    (0..track.times_s.len())
+        .map(|k| {
+            [
+                track.east_m[k] as f32,
+                track.north_m[k] as f32,
+                track.up_m[k] as f32,
+            ]
+        })
+        .filter(|p| p.iter().all(|x| x.is_finite()))
+        .collect()
+}
+
+/// The track's position at `time_s` (ENU, m), linear between its samples;
+/// `None` outside it.
+fn track_enu_at(track: &Track, time_s: f64) -> Option<[f32; 3]> {
+    let t = &track.times_s;
+    if track.up_m.len() != t.len() || t.is_empty() || time_s < t[0] || time_s > t[t.len() - 1] {
+        return None;
+    }
+    // first sample at or after `time_s`, and the one before it
+    let k1 = t.partition_point(|x| *x < time_s).min(t.len() - 1);
+    let k0 = k1.saturating_sub(1);
+    let span = t[k1] - t[k0];
+    let w = if span > 0.0 {
+        (time_s - t[k0]) / span
+    } else {
+        0.0
+    };
+    let lerp = |v: &[f64]| (v[k0] + w * (v[k1] - v[k0])) as f32;
+    Some([lerp(&track.east_m), lerp(&track.north_m), lerp(&track.up_m)])
 }
 
 /// The colour of a category (grey: no category, e.g. a diverged branch).
@@ -69,9 +74,10 @@ impl TreePlayback {
     }
 
     /// Logs one branch's path, coloured by its category, labelled with its
-    /// id, category and factor values.
+    /// id, category and factor values, and its recognised events on it.
     pub fn add_branch(&mut self, record: &BranchRecord) -> Result<(), PlaybackError> {
-        if record.trajectory_enu_m.len() < 2 {
+        let path = track_enu_m(&record.track);
+        if path.len() < 2 {
             self.without_path += 1;
             return Ok(());
         }
@@ -88,11 +94,30 @@ impl TreePlayback {
             record.category.map_or("grey", |c| c.code()),
             factors.join(", ")
         );
+        let entity = format!("/tree/{}/{}", record.tree, record.branch);
         self.rrd.log_static(
-            &format!("/tree/{}/{}", record.tree, record.branch),
-            &rerun::LineStrips3D::new([record.trajectory_enu_m.iter().copied()])
+            &entity,
+            &rerun::LineStrips3D::new([path])
                 .with_colors([rerun::Color::from_rgb(c[0], c[1], c[2])])
                 .with_labels([label])
+                .with_show_labels(false),
+        )?;
+        let (points, labels): (Vec<[f32; 3]>, Vec<String>) = record
+            .event_times
+            .iter()
+            .filter_map(|(id, t)| {
+                let t = (*t)?;
+                Some((track_enu_at(&record.track, t)?, format!("{id} {t:.1} s")))
+            })
+            .unzip();
+        if points.is_empty() {
+            return Ok(());
+        }
+        self.rrd.log_static(
+            &format!("{entity}/events"),
+            &rerun::Points3D::new(points)
+                .with_colors([rerun::Color::from_rgb(c[0], c[1], c[2])])
+                .with_labels(labels)
                 .with_show_labels(false),
         )
     }

@@ -27,20 +27,32 @@ use std::ops::Range;
 pub const TRACK_STEP_S: f64 = 0.5;
 
 /// A flight path decimated to [`TRACK_STEP_S`]: positions from the case
-/// origin (NED), height above the terrain, energy height. Empty when the
-/// flight did not record time, position, height and TAS.
+/// origin (NED), height above the terrain, height above the origin, energy
+/// height. Empty when the flight did not record time, position, heights and
+/// TAS. The report's tree drawings and the playback's tree both draw it.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Track {
     pub times_s: Vec<f64>,
     pub north_m: Vec<f64>,
     pub east_m: Vec<f64>,
     pub height_agl_m: Vec<f64>,
+    /// Altitude above the case origin's elevation (the playback's ENU up), m;
+    /// empty in stores written before it was kept.
+    #[serde(default)]
+    pub up_m: Vec<f64>,
     /// h + V_tas²/(2 g0).
     pub energy_height_m: Vec<f64>,
 }
 
 /// The variables a flight must record for its [`Track`].
-pub const TRACK_VARS: [Var; 5] = [Var::Time, Var::North, Var::East, Var::HeightAgl, Var::Tas];
+pub const TRACK_VARS: [Var; 6] = [
+    Var::Time,
+    Var::North,
+    Var::East,
+    Var::HeightAgl,
+    Var::AltMsl,
+    Var::Tas,
+];
 
 fn round_to(x: f64, step: f64) -> f64 {
     (x / step).round() * step
@@ -48,13 +60,13 @@ fn round_to(x: f64, step: f64) -> f64 {
 
 impl Track {
     /// Decimates `flight` (SI values) to one sample every [`TRACK_STEP_S`]
-    /// plus the last sample.
-    pub fn from_flight(flight: &Flight) -> Track {
+    /// plus the last sample; `origin_elevation_m` is the case origin's.
+    pub fn from_flight(flight: &Flight, origin_elevation_m: f64) -> Track {
         let cols: Vec<Option<usize>> = TRACK_VARS
             .iter()
             .map(|v| flight.vars.iter().position(|x| x == v))
             .collect();
-        let [Some(t), Some(n), Some(e), Some(h), Some(v)] = cols[..] else {
+        let [Some(t), Some(n), Some(e), Some(h), Some(alt), Some(v)] = cols[..] else {
             return Track::default();
         };
         let mut track = Track::default();
@@ -77,6 +89,9 @@ impl Track {
             track.north_m.push(round_to(row[n], 0.1));
             track.east_m.push(round_to(row[e], 0.1));
             track.height_agl_m.push(round_to(row[h], 0.1));
+            track
+                .up_m
+                .push(round_to(row[alt] - origin_elevation_m, 0.1));
             track
                 .energy_height_m
                 .push(round_to(row[h] + row[v] * row[v] / (2.0 * G0_M_S2), 0.1));

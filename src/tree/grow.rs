@@ -111,12 +111,10 @@ pub struct BranchRecord {
     /// The flight as CSV, when asked for.
     #[serde(default)]
     pub flight_csv: Option<String>,
-    /// The flight path every 0.5 s, for the report's tree drawings.
+    /// The flight path every 0.5 s, for the report's tree drawings and the
+    /// playback.
     #[serde(default)]
     pub track: crate::report::Track,
-    /// The branch's thinned path for the playback (not stored).
-    #[serde(skip)]
-    pub trajectory_enu_m: Vec<[f32; 3]>,
 }
 
 impl BranchRecord {
@@ -168,7 +166,7 @@ impl TreeRun {
             .iter()
             .copied()
             .chain(constraints.constraints.iter().map(|c| c.var))
-            .chain(crate::playback::tree::TRAJECTORY_VARS);
+            .chain(crate::report::track::TRACK_VARS);
         for v in needed {
             if !baseline.outputs.contains(&v) {
                 baseline.outputs.push(v);
@@ -236,7 +234,6 @@ impl TreeRun {
             wall_s: 0.0,
             flight_csv: None,
             track: crate::report::Track::default(),
-            trajectory_enu_m: Vec::new(),
         };
         let mut impact_s = None;
         let ended_by_impact = |o: &crate::dynamics::model::Outputs| {
@@ -287,9 +284,8 @@ impl TreeRun {
             }
         }
         record.metrics = metrics(&flight);
-        record.track = crate::report::Track::from_flight(&flight);
-        record.trajectory_enu_m =
-            crate::playback::trajectory_enu_m(&flight, case.environment.plane.origin.elevation_m);
+        record.track =
+            crate::report::Track::from_flight(&flight, case.environment.plane.origin.elevation_m);
         let timed = self.constraints.resolve(|id| {
             record
                 .event_times

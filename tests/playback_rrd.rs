@@ -7,6 +7,7 @@
 //! L410 recording's truth, the store's safety categories).
 
 mod common;
+mod report_common;
 
 use common::repo;
 use recon::dynamics::earth::{Origin, TangentPlane};
@@ -449,4 +450,52 @@ fn tree_branches_are_line_strips_coloured_by_category() {
             assert_eq!(*label, format!("{id} {t:.1} s"));
         }
     }
+}
+
+/// The README's main command writes the report and the `.rrd`. Checked
+/// against: the README's text, the case's compared channels (fit.json: each
+/// recorded and simulated in the `.rrd`, drawn in the report), the HTML's
+/// links (every one a file that exists) and the real Rerun CLI.
+#[test]
+fn readme_main_command_writes_the_report_and_the_rrd() {
+    let Some(cli) = rerun_cli() else { return };
+    let readme = std::fs::read_to_string(repo().join("README.md")).unwrap();
+    assert!(readme.contains("cargo run --release -- fit cases/microburst-takeoff/case.toml"));
+    let dir = tmp("readme");
+    recon(&[
+        "fit",
+        "cases/microburst-takeoff/case.toml",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let rrd = dir.join("microburst-takeoff.rrd");
+    verify(&cli, &rrd);
+    let map = rows(&cli, &rrd);
+    let fit: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("fit.json")).unwrap()).unwrap();
+    let channels: Vec<&str> = fit["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["channel"].as_str().unwrap())
+        .collect();
+    assert_eq!(channels.len(), 10, "{channels:?}");
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    for c in &channels {
+        let samples = count(&map, &format!("/recorded/{c}"), "Scalars:scalars");
+        assert!(samples > 60, "/recorded/{c}: {samples} rows");
+        assert!(count(&map, &format!("/simulated/{c}"), "Scalars:scalars") > 60);
+        assert!(dir.join(format!("plots/{c}.png")).is_file(), "{c}.png");
+        assert!(dir.join(format!("plots/{c}.svg")).is_file(), "{c}.svg");
+        assert!(html.contains(&format!("<td>{c}</td>")), "{c} in the report");
+    }
+    let links = report_common::links(&html);
+    assert!(links.len() > 2 * channels.len(), "{} links", links.len());
+    for l in &links {
+        assert!(
+            dir.join(l).is_file(),
+            "the report links {l}, which does not exist"
+        );
+    }
+    assert!(dir.join("s0.toml").is_file() && dir.join("traces.csv").is_file());
 }

@@ -1,5 +1,5 @@
 //! `recon report` as a user runs it (the real binary in temporary folders):
-//! the README's main command writes the report with every plot, the HTML
+//! a fit (the L410 case) writes the report with every plot, the HTML
 //! links only files that exist, the provenance hashes are the files'
 //! SHA-256, a tree's report holds its plots, and a folder without results
 //! says which step to run first (exit code 2).
@@ -51,7 +51,7 @@ fn sha256(path: &Path) -> String {
 }
 
 #[test]
-fn readme_main_command_writes_the_report() {
+fn fit_writes_the_report_along_seed_001_steps() {
     let cwd = tmp("fit");
     let case = repo().join("cases/l410-approach-crosswind/case.toml");
     let o = recon(&cwd, &["fit", case.to_str().unwrap()]);

@@ -16,6 +16,7 @@
 //! | `/events` | TextLog | each recognised event (seed 001 "EVENT") at its time; `/processes`: process transitions |
 //! | `/notes` | TextLog | the fit's diagnostics, and what could not be drawn (e.g. no position recorded) |
 //! | `/tree/<tree id>/<branch>` | LineStrips3D (static) | a branch's path, coloured by its safety category ([`crate::safety::SafetyCategory::rgb`]) |
+//! | `/tree/<tree id>/<branch>/events` | Points3D (static) | the branch's recognised events on its path, labelled with id and time |
 //!
 //! Time is one timeline, [`TIMELINE`] (`flight_time`, a duration in seconds:
 //! the case's time for `simulate`, the time from the window start for `fit`,

@@ -61,6 +61,8 @@ pub fn category_rgb(category: Option<SafetyCategory>) -> [u8; 3] {
 /// The `.rrd` of a forest being grown: branches are added as they arrive.
 pub struct TreePlayback {
     rrd: Rrd,
+    /// Branches drawn.
+    pub branches: usize,
     /// Branches without a path (not flown, or no position recorded).
     pub without_path: usize,
 }
@@ -69,6 +71,7 @@ impl TreePlayback {
     pub fn create(path: &Path) -> Result<TreePlayback, PlaybackError> {
         Ok(TreePlayback {
             rrd: Rrd::create(path)?,
+            branches: 0,
             without_path: 0,
         })
     }
@@ -94,6 +97,7 @@ impl TreePlayback {
             record.category.map_or("grey", |c| c.code()),
             factors.join(", ")
         );
+        self.branches += 1;
         let entity = format!("/tree/{}/{}", record.tree, record.branch);
         self.rrd.log_static(
             &entity,

@@ -280,6 +280,7 @@ pub fn run_tree(args: &TreeArgs) -> anyhow::Result<u8> {
             0.0
         },
     };
+    let drawn = playback.branches;
     let rrd = playback.finish()?;
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let mut text = String::new();
@@ -305,9 +306,8 @@ pub fn run_tree(args: &TreeArgs) -> anyhow::Result<u8> {
         .with_context(|| format!("cannot write {}", out.join("summary.txt").display()))?;
     print!("{text}");
     println!(
-        "playback: rerun {} ({} branches flown by this run)",
+        "playback: rerun {} ({drawn} branches flown by this run)",
         rrd.path.display(),
-        rrd.entities.len()
     );
     drop(store);
     if !args.no_report

@@ -5,8 +5,10 @@
 //! `recon fit` must recover the wind and the offsets, and its S0 must fly the fit.
 
 mod common;
+mod fit_twin_common;
 
 use common::repo;
+use fit_twin_common::{assert_record_fitted, assert_within_3_sigma};
 use recon::recording::RecorderMap;
 use recon::recording::arinc717::{self, WordFormat};
 use recon::recording::export;
@@ -152,30 +154,17 @@ fn fit_recovers_the_microburst_and_the_offsets_and_s0_flies_the_fit() {
     assert!(rms[0] < 0.5 && rms[1] < 0.5, "horizontal {rms:?}");
 
     // the record is fitted: altitude ≤ 3 m (9.8 ft), CAS ≤ 1 m/s (1.94 kt), pitch ≤ 0.5°
-    let ch = |name: &str| r.channels.iter().find(|c| c.channel == name).unwrap();
-    assert!(
-        ch("pressure_altitude").rms_after < 9.8,
-        "{:?}",
-        ch("pressure_altitude")
-    );
-    assert!(ch("cas").rms_after < 1.94, "{:?}", ch("cas"));
-    assert!(ch("theta").rms_after < 0.5, "{:?}", ch("theta"));
+    assert_record_fitted(r);
 
     // the hidden offsets, each within 3σ of its identified value
-    let tune = |name: &str| r.tuning.iter().find(|t| t.name == name).unwrap();
-    for (name, truth) in [
-        ("delta_cd", 0.004),
-        ("thrust_factor", 0.96),
-        ("alpha_bias", 0.4),
-    ] {
-        let p = tune(name);
-        assert!(
-            (p.value - truth).abs() < 3.0 * p.sigma,
-            "{name}: {} ± {} vs truth {truth}",
-            p.value,
-            p.sigma
-        );
-    }
+    assert_within_3_sigma(
+        r,
+        &[
+            ("delta_cd", 0.004),
+            ("thrust_factor", 0.96),
+            ("alpha_bias", 0.4),
+        ],
+    );
 
     // S0 flies the fitted flight: simulated, it matches the fit's traces
     let dir = tempfile::tempdir().unwrap();

@@ -87,36 +87,22 @@ fn fit_beats_the_wind_triangle_in_the_engine_out_sideslip() {
     );
     assert!(d <= 0.25 && d < kd, "vertical {d}");
 
-    let ch = |name: &str| r.channels.iter().find(|c| c.channel == name).unwrap();
-    assert!(
-        ch("pressure_altitude").rms_after < 9.8,
-        "{:?}",
-        ch("pressure_altitude")
-    );
-    assert!(ch("cas").rms_after < 1.94, "{:?}", ch("cas"));
-    assert!(ch("theta").rms_after < 0.5, "{:?}", ch("theta"));
+    twin::assert_record_fitted(r);
 
-    let tune = |name: &str| r.tuning.iter().find(|t| t.name == name).unwrap();
-    for (name, truth) in [
-        ("delta_cd", 0.004),
-        ("thrust_factor", 0.96),
-        ("alpha_bias", 0.4),
-    ] {
-        let p = tune(name);
-        println!("{name} = {} ± {} (truth {truth})", p.value, p.sigma);
-        assert!(
-            (p.value - truth).abs() < 3.0 * p.sigma,
-            "{name}: {} ± {} vs truth {truth}",
-            p.value,
-            p.sigma
-        );
-    }
+    twin::assert_within_3_sigma(
+        r,
+        &[
+            ("delta_cd", 0.004),
+            ("thrust_factor", 0.96),
+            ("alpha_bias", 0.4),
+        ],
+    );
     // the identified initial sideslip against the truth's at the window start.
     // Measured: 4.72 ± 0.04° vs 5.25°: the sideslip is found, but not within 3σ (its
     // σ from the Jacobian ignores its correlation with the initial rates and the
     // 2-s wind nodes, which absorb the first dutch-roll half-cycle)
     let beta0 = twin::at(&t, &twin::column(&flight, Var::Beta), r.window_s[0]).to_degrees();
-    let b = tune("initial_beta");
+    let b = r.tuning.iter().find(|t| t.name == "initial_beta").unwrap();
     println!("initial_beta = {} ± {} (truth {beta0})", b.value, b.sigma);
     assert!(
         (b.value - beta0).abs() < 1.0,

@@ -90,31 +90,17 @@ fn fit_finds_the_shear_from_a_legacy_record() {
     assert!(d <= 0.7, "vertical {d}");
 
     // the record is fitted: altitude ≤ 3 m (9.8 ft), CAS ≤ 1 m/s (1.94 kt), pitch ≤ 0.5°
-    let ch = |name: &str| r.channels.iter().find(|c| c.channel == name).unwrap();
-    assert!(
-        ch("pressure_altitude").rms_after < 9.8,
-        "{:?}",
-        ch("pressure_altitude")
-    );
-    assert!(ch("cas").rms_after < 1.94, "{:?}", ch("cas"));
-    assert!(ch("theta").rms_after < 0.5, "{:?}", ch("theta"));
+    twin::assert_record_fitted(r);
 
     // the hidden offsets, each within 3σ of its identified value
-    let tune = |name: &str| r.tuning.iter().find(|t| t.name == name).unwrap();
-    for (name, truth) in [
-        ("delta_cd", 0.004),
-        ("thrust_factor", 0.96),
-        ("nz_bias", 0.01),
-    ] {
-        let p = tune(name);
-        println!("{name} = {} ± {} (truth {truth})", p.value, p.sigma);
-        assert!(
-            (p.value - truth).abs() < 3.0 * p.sigma,
-            "{name}: {} ± {} vs truth {truth}",
-            p.value,
-            p.sigma
-        );
-    }
+    twin::assert_within_3_sigma(
+        r,
+        &[
+            ("delta_cd", 0.004),
+            ("thrust_factor", 0.96),
+            ("nz_bias", 0.01),
+        ],
+    );
 
     // S0 flies the fitted flight: the scheduled gear and the flown elevator and
     // aileron (recorded pitch and bank through the pilot loops) as H processes

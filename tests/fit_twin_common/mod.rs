@@ -89,3 +89,26 @@ pub fn wind_rms(report: &recon::fit::FitReport, flight: &Flight, from: f64, to: 
     }
     se.map(|s| (s / count).sqrt())
 }
+
+/// Issue 5's bar for a fitted record: altitude RMS ≤ 3 m (9.8 ft), CAS RMS ≤
+/// 1 m/s (1.94 kt), pitch RMS ≤ 0.5°, after the fit.
+pub fn assert_record_fitted(r: &recon::fit::FitReport) {
+    let ch = |name: &str| r.channels.iter().find(|c| c.channel == name).unwrap();
+    for (name, limit) in [("pressure_altitude", 9.8), ("cas", 1.94), ("theta", 0.5)] {
+        assert!(ch(name).rms_after < limit, "{:?}", ch(name));
+    }
+}
+
+/// Each hidden offset (name, truth) lies within 3σ of its identified value.
+pub fn assert_within_3_sigma(r: &recon::fit::FitReport, truths: &[(&str, f64)]) {
+    for &(name, truth) in truths {
+        let p = r.tuning.iter().find(|t| t.name == name).unwrap();
+        println!("{name} = {} ± {} (truth {truth})", p.value, p.sigma);
+        assert!(
+            (p.value - truth).abs() < 3.0 * p.sigma,
+            "{name}: {} ± {} vs truth {truth}",
+            p.value,
+            p.sigma
+        );
+    }
+}

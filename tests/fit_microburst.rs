@@ -90,7 +90,7 @@ fn fit_recovers_the_microburst_and_the_offsets_and_s0_flies_the_fit() {
     println!("{} after {} iterations", r.termination, r.iterations);
     let t0 = r.window_s[0];
 
-    // wind against the truth, from 2 s into the window to its end, at 10 Hz
+    // wind against the truth, from 2 s into the window to its end, at the truth's samples
     let (flight, _) = truth();
     let t = column(&flight, Var::Time);
     let truth_wind = [
@@ -98,31 +98,7 @@ fn fit_recovers_the_microburst_and_the_offsets_and_s0_flies_the_fit() {
         column(&flight, Var::WindEast),
         column(&flight, Var::WindDown),
     ];
-    let nodes = &r.wind_nodes;
-    let node_at = |tc: f64, f: &dyn Fn(&recon::fit::WindNode) -> f64| {
-        let i = nodes
-            .partition_point(|n| n.time_s <= tc)
-            .clamp(1, nodes.len() - 1);
-        let (a, b) = (&nodes[i - 1], &nodes[i]);
-        f(a) + (f(b) - f(a)) * (tc - a.time_s) / (b.time_s - a.time_s)
-    };
-    let mut se = [0.0; 3];
-    let mut count = 0.0;
-    for (k, &tk) in t.iter().enumerate().step_by(5) {
-        if !(t0 + 2.0..=r.window_s[1]).contains(&tk) {
-            continue;
-        }
-        let got = [
-            node_at(tk - t0, &|n| n.north_m_s),
-            node_at(tk - t0, &|n| n.east_m_s),
-            node_at(tk - t0, &|n| n.down_m_s),
-        ];
-        for a in 0..3 {
-            se[a] += (got[a] - truth_wind[a][k]).powi(2);
-        }
-        count += 1.0;
-    }
-    let rms = se.map(|s| (s / count).sqrt());
+    let rms = fit_twin_common::wind_rms(r, &flight, t0 + 2.0, r.window_s[1]);
     // the wind triangle on the same record, at its estimate times
     let kin = &r.kinematic_wind;
     let mut kse = [0.0; 3];
@@ -131,12 +107,9 @@ fn fit_recovers_the_microburst_and_the_offsets_and_s0_flies_the_fit() {
         if !(t0 + 2.0..=r.window_s[1]).contains(&tk) {
             continue;
         }
-        let i = t.partition_point(|x| *x < tk).clamp(1, t.len() - 1);
-        let w = (tk - t[i - 1]) / (t[i] - t[i - 1]);
         let est = [kin.north[j], kin.east[j], kin.down[j]];
         for a in 0..3 {
-            let truth = truth_wind[a][i - 1] + (truth_wind[a][i] - truth_wind[a][i - 1]) * w;
-            kse[a] += (est[a] - truth).powi(2);
+            kse[a] += (est[a] - fit_twin_common::at(&t, &truth_wind[a], tk)).powi(2);
         }
         kcount += 1.0;
     }

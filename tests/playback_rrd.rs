@@ -471,14 +471,9 @@ fn readme_main_command_writes_the_report_and_the_rrd() {
     let rrd = dir.join("microburst-takeoff.rrd");
     verify(&cli, &rrd);
     let map = rows(&cli, &rrd);
-    let fit: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("fit.json")).unwrap()).unwrap();
-    let channels: Vec<&str> = fit["channels"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| c["channel"].as_str().unwrap())
-        .collect();
+    let fit: recon::fit::FitReport =
+        recon::report::facts::read_json(&dir.join("fit.json")).unwrap();
+    let channels: Vec<&str> = fit.channels.iter().map(|c| c.channel.as_str()).collect();
     assert_eq!(channels.len(), 10, "{channels:?}");
     let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
     for c in &channels {

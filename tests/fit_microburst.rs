@@ -8,11 +8,8 @@ mod common;
 mod fit_twin_common;
 
 use common::repo;
-use fit_twin_common::{assert_record_fitted, assert_within_3_sigma};
+use fit_twin_common::{assert_record_fitted, assert_within_3_sigma, column};
 use recon::recording::RecorderMap;
-use recon::recording::arinc717::{self, WordFormat};
-use recon::recording::export;
-use recon::recording::sensors::SensorModel;
 use recon::scenario::Case;
 use recon::vars::Var;
 
@@ -21,43 +18,28 @@ fn case_dir() -> std::path::PathBuf {
 }
 
 /// The truth flight: time and the named variables, SI.
-fn truth() -> (recon::simulate::Flight, Case) {
-    let case = Case::load(&case_dir().join("truth/truth.toml")).unwrap();
-    let (flight, _, _) = recon::simulate::run(&case).unwrap();
-    (flight, case)
-}
-
-fn column(flight: &recon::simulate::Flight, v: Var) -> Vec<f64> {
-    let i = flight.vars.iter().position(|x| *x == v).unwrap();
-    flight.rows.iter().map(|r| r[i]).collect()
+fn truth() -> recon::simulate::Flight {
+    fit_twin_common::truth(&case_dir())
 }
 
 #[test]
 fn the_demo_recording_is_made_by_recon_and_reproducible() {
     // what make_recording.sh does, in process: fly the truth, record it
-    let (flight, case) = truth();
-    let dir = tempfile::tempdir().unwrap();
-    let (f2, summary, log) = recon::simulate::run(&case).unwrap();
-    assert_eq!(flight.rows, f2.rows, "the truth flight is deterministic");
-    recon::simulate::write_outputs(dir.path(), &flight, &summary, &log).unwrap();
-    let csv = export::read_flight_csv(&dir.path().join("flight.csv")).unwrap();
-    let map = RecorderMap::load(&repo().join("recorders/commuter-fdr-717.toml")).unwrap();
-    let layout = arinc717::load_layout(&map).unwrap();
-    let sensors = SensorModel::load(
-        &case_dir().join("truth/sensors.toml"),
-        &map.resolve().unwrap(),
-    )
-    .unwrap();
-    let (bytes, report) =
-        export::export_arinc717_with_sensors(&csv, &map, &layout, WordFormat::Aligned16, &sensors)
-            .unwrap();
-    assert!(report.missing.is_empty(), "{:?}", report.missing);
+    let flight = truth();
+    assert_eq!(
+        flight.rows,
+        truth().rows,
+        "the truth flight is deterministic"
+    );
+    let recorder = repo().join("recorders/commuter-fdr-717.toml");
+    let bytes = fit_twin_common::record(&case_dir(), &recorder);
     let shipped = std::fs::read(case_dir().join("recording.dat")).unwrap();
     assert!(
         bytes == shipped,
         "recording.dat is not what make_recording.sh makes from the truth: run it again"
     );
     // the recorded AoA carries the vane bias: mean(recorded − true) over the climb ≈ +0.4°
+    let map = RecorderMap::load(&recorder).unwrap();
     let rec = recon::recording::import(&case_dir().join("recording.dat"), &map).unwrap();
     let alpha = rec.by_var(Var::Alpha).unwrap();
     let t = column(&flight, Var::Time);
@@ -68,9 +50,7 @@ fn the_demo_recording_is_made_by_recon_and_reproducible() {
         if !(40.0..100.0).contains(&tk) {
             continue;
         }
-        let i = t.partition_point(|x| *x < tk).clamp(1, t.len() - 1);
-        let w = (tk - t[i - 1]) / (t[i] - t[i - 1]);
-        sum += alpha.values[k] - (a[i - 1] + (a[i] - a[i - 1]) * w);
+        sum += alpha.values[k] - fit_twin_common::at(&t, &a, tk);
         n += 1.0;
     }
     // 240 samples of 0.1° noise and 0.05° quantisation: the mean is within 0.02° of the bias
@@ -91,7 +71,7 @@ fn fit_recovers_the_microburst_and_the_offsets_and_s0_flies_the_fit() {
     let t0 = r.window_s[0];
 
     // wind against the truth, from 2 s into the window to its end, at the truth's samples
-    let (flight, _) = truth();
+    let flight = truth();
     let t = column(&flight, Var::Time);
     let truth_wind = [
         column(&flight, Var::WindNorth),

@@ -91,34 +91,15 @@ pub fn estimate(
     };
     for &t in times {
         let get = |v: Var| smoothed(rec, v, t, half);
-        let (Some(cas), Some(hp), Some(theta), Some(phi), Some(psi)) = (
-            get(Var::Cas),
-            get(Var::PressureAlt),
-            get(Var::Theta),
-            get(Var::Phi),
-            get(Var::Psi),
-        ) else {
+        let Some(air) = air_data_at(rec, atmosphere, t, half) else {
             out.north.push(f64::NAN);
             out.east.push(f64::NAN);
             out.down.push(f64::NAN);
             continue;
         };
         let alpha = get(Var::Alpha).unwrap_or(0.0);
-        let p = atmosphere::pressure_at_pressure_altitude(hp);
-        let h = geometric_altitude(atmosphere, p);
-        let air = atmosphere.at(h);
-        let tas = atmosphere::tas_from_cas(cas, &air);
-        let r = ned_from_body(&quat_from_euler(phi, theta, psi));
-        let v_air = r * (Vector3::new(alpha.cos(), 0.0, alpha.sin()) * tas);
-        let hdot = match (
-            rec.by_var(Var::PressureAlt)
-                .and_then(|c| c.value_at(t + half)),
-            rec.by_var(Var::PressureAlt)
-                .and_then(|c| c.value_at(t - half)),
-        ) {
-            (Some(a), Some(b)) if smooth_s > 0.0 => (a - b) / smooth_s,
-            _ => f64::NAN,
-        };
+        let v_air = air.velocity_ned(alpha);
+        let hdot = climb_rate_at(rec, t, smooth_s);
         out.down
             .push(if vertical { -hdot - v_air.z } else { f64::NAN });
         if horizontal {
@@ -132,6 +113,50 @@ pub fn estimate(
         }
     }
     out
+}
+
+/// The smoothed air data at `t` (inputs averaged over ±`half` s): TAS, m/s;
+/// geometric altitude, m; attitude (φ, θ, ψ), rad. None where one is missing.
+struct AirData {
+    tas_m_s: f64,
+    altitude_m: f64,
+    euler: (f64, f64, f64),
+}
+
+fn air_data_at(rec: &Recording, atmosphere: &Atmosphere, t: f64, half: f64) -> Option<AirData> {
+    let get = |v: Var| smoothed(rec, v, t, half);
+    let (cas, hp) = (get(Var::Cas)?, get(Var::PressureAlt)?);
+    let euler = (get(Var::Phi)?, get(Var::Theta)?, get(Var::Psi)?);
+    let altitude_m = geometric_altitude(atmosphere, atmosphere::pressure_at_pressure_altitude(hp));
+    let tas_m_s = atmosphere::tas_from_cas(cas, &atmosphere.at(altitude_m));
+    Some(AirData {
+        tas_m_s,
+        altitude_m,
+        euler,
+    })
+}
+
+impl AirData {
+    /// The air velocity (NED, m/s) at angle of attack `alpha`, sideslip zero.
+    fn velocity_ned(&self, alpha: f64) -> Vector3<f64> {
+        let (phi, theta, psi) = self.euler;
+        let r = ned_from_body(&quat_from_euler(phi, theta, psi));
+        r * (Vector3::new(alpha.cos(), 0.0, alpha.sin()) * self.tas_m_s)
+    }
+}
+
+/// The climb rate at `t`, m/s: the centred difference of pressure altitude
+/// over `smooth_s` (NaN where it is not recorded).
+fn climb_rate_at(rec: &Recording, t: f64, smooth_s: f64) -> f64 {
+    let half = 0.5 * smooth_s;
+    let altitude = rec.by_var(Var::PressureAlt);
+    match (
+        altitude.and_then(|c| c.value_at(t + half)),
+        altitude.and_then(|c| c.value_at(t - half)),
+    ) {
+        (Some(a), Some(b)) if smooth_s > 0.0 => (a - b) / smooth_s,
+        _ => f64::NAN,
+    }
 }
 
 /// The α (rad) at which the aircraft gives a normal load factor: (recording time,
@@ -151,35 +176,19 @@ pub fn vertical_from_load_factor(
     alpha_of: &AlphaOf<'_>,
 ) -> Vec<f64> {
     let half = 0.5 * smooth_s;
-    let altitude = rec.by_var(Var::PressureAlt);
     times
         .iter()
         .map(|&t| {
-            let get = |v: Var| smoothed(rec, v, t, half);
-            let (Some(cas), Some(hp), Some(theta), Some(phi), Some(psi), Some(nz)) = (
-                get(Var::Cas),
-                get(Var::PressureAlt),
-                get(Var::Theta),
-                get(Var::Phi),
-                get(Var::Psi),
-                get(Var::Nz),
+            let (Some(air), Some(nz)) = (
+                air_data_at(rec, atmosphere, t, half),
+                smoothed(rec, Var::Nz, t, half),
             ) else {
                 return f64::NAN;
             };
-            let h = geometric_altitude(atmosphere, atmosphere::pressure_at_pressure_altitude(hp));
-            let tas = atmosphere::tas_from_cas(cas, &atmosphere.at(h));
-            let Some(alpha) = alpha_of(t, tas, h, (phi, theta, psi), nz) else {
+            let Some(alpha) = alpha_of(t, air.tas_m_s, air.altitude_m, air.euler, nz) else {
                 return f64::NAN;
             };
-            let r = ned_from_body(&quat_from_euler(phi, theta, psi));
-            let v_air = r * (Vector3::new(alpha.cos(), 0.0, alpha.sin()) * tas);
-            match (
-                altitude.and_then(|c| c.value_at(t + half)),
-                altitude.and_then(|c| c.value_at(t - half)),
-            ) {
-                (Some(a), Some(b)) if smooth_s > 0.0 => -(a - b) / smooth_s - v_air.z,
-                _ => f64::NAN,
-            }
+            -climb_rate_at(rec, t, smooth_s) - air.velocity_ned(alpha).z
         })
         .collect()
 }

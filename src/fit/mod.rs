@@ -1232,7 +1232,7 @@ fn build(
         tune.push((param, lo, hi));
     }
     let kin_times: Vec<f64> = node_times.iter().map(|t| t + t0).collect();
-    let kin = kinematic::estimate(rec, atm, &kin_times, 2.0);
+    let mut kin = kinematic::estimate(rec, atm, &kin_times, 2.0);
     let mut base = crate::simulate::model_of(case);
     base.env.wind = crate::dynamics::wind::WindField::calm();
     let mut controls0 = Controls::default();
@@ -1252,7 +1252,7 @@ fn build(
             }
         }
     }
-    let problem = Reconstruction {
+    let mut problem = Reconstruction {
         base,
         dt_s: fit.dt_s,
         duration_s,
@@ -1270,7 +1270,6 @@ fn build(
         field: fit.wind.field,
     };
     // no AoA: the vertical wind triangle from the α that gives the recorded nz
-    let mut kin = kin;
     if !kin.vertical && rec.by_var(Var::Nz).is_some() {
         let alpha_of = |t: f64, tas: f64, h: f64, euler: (f64, f64, f64), nz: f64| {
             problem.alpha_for_load_factor(t - t0, tas, h, euler, nz)
@@ -1293,7 +1292,6 @@ fn build(
             }
         }
     }
-    let mut problem = problem;
     problem.anchor = anchor_sigma.map(|s| {
         let guess = (0..problem.axes.len()).map(|a| p0[a * n]).collect();
         (s, guess)
@@ -1646,11 +1644,7 @@ fn s0_scenario(case_path: &Path, out: &FitOutcome) -> Result<String, String> {
         })
         .unwrap_or_default();
     // then the scheduled controls, in the order `build` appended them
-    let scheduled = doc
-        .get("fit")
-        .and_then(|f| f.get("schedule"))
-        .and_then(|d| d.as_array())
-        .map_or(0, |a| a.len());
+    let n_recorded = names.len();
     let names: Vec<String> = names
         .into_iter()
         .chain(
@@ -1704,7 +1698,6 @@ fn s0_scenario(case_path: &Path, out: &FitOutcome) -> Result<String, String> {
             })
             .collect()
     };
-    let n_recorded = names.len() - prob.drive.len().min(names.len()).min(scheduled);
     let driven = prob
         .drive
         .iter()

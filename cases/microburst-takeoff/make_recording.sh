@@ -5,10 +5,4 @@
 # rates and resolutions, the noise and biases of truth/sensors.toml, seeded).
 # The result is reproducible byte for byte (tests/fit_microburst.rs checks it).
 set -euo pipefail
-cd "$(dirname "$0")"
-out="$(mktemp -d)"
-trap 'rm -rf "$out"' EXIT
-cargo run --quiet --release -- simulate truth/truth.toml --out "$out"
-cargo run --quiet --release -- export "$out/flight.csv" \
-    --recorder ../../recorders/commuter-fdr-717.toml \
-    --sensors truth/sensors.toml --out recording.dat
+exec "$(dirname "$0")/../make-twin-recording.sh" "$(dirname "$0")" ../../recorders/commuter-fdr-717.toml

@@ -206,6 +206,12 @@ fn fit_cmd(path: &Path, out: Option<PathBuf>, no_report: bool) -> anyhow::Result
         "{}: {} unknowns, {} residuals, {} iterations ({}), {:.1} s",
         case.name, r.parameters, r.residuals, r.iterations, r.termination, r.wall_time_s
     );
+    if let Some(f) = &r.first_stage {
+        println!(
+            "  first stage: {}, {} iterations ({}): remainder {:.2} -> {:.2} m/s RMS",
+            f.solver, f.iterations, f.termination, f.rms_before_m_s, f.rms_after_m_s
+        );
+    }
     println!(
         "  {:<18} {:>8} {:>12} {:>12}",
         "channel", "sigma", "rms before", "rms after"

@@ -14,6 +14,7 @@
 //! cannot change the flight before the node preceding it, so its column is
 //! simulated from a checkpoint of the nominal run there.
 
+pub mod first_stage;
 pub mod kinematic;
 pub mod lm;
 
@@ -21,7 +22,7 @@ use crate::aircraft::Table;
 use crate::dynamics::Simulation;
 use crate::dynamics::atmosphere;
 use crate::dynamics::model::{Controls, Model, Outputs, StateVec, ix, ned_from_body, steady_spool};
-use crate::dynamics::wind::{ProfileArgument, WindComponent};
+use crate::dynamics::wind::{Microburst, ProfileArgument, WindComponent, WindField};
 use crate::files::{FileError, nan_if_null, nan_rows_if_null, nans_if_null};
 use crate::recording::{RecorderMap, Recording};
 use crate::scenario::Case;
@@ -144,6 +145,14 @@ pub struct WindDef {
     /// speed and track, the wind's level needs this anchor. Default: none.
     #[serde(default)]
     pub anchor: Option<String>,
+    /// A downburst hypothesis (the Oseguera–Bowles field of the scenario's
+    /// `microburst = {…}`), flown through on top of the wind nodes: its values
+    /// are the first guess, and the `microburst_*` parameters of `tune` make them
+    /// unknown. The nodes alone meet the wind the flight met, but only along the
+    /// path; a whole field also gives the air-mass rotation across it (roll
+    /// from ∂w/∂y, pitch from the outflow's vertical shear).
+    #[serde(default)]
+    pub microburst: Option<crate::scenario::case::MicroburstDef>,
 }
 
 fn default_smooth() -> String {
@@ -225,6 +234,15 @@ pub enum TuneParam {
     InitialP,
     InitialQ,
     InitialR,
+    /// The downburst hypothesis of `[fit.wind] microburst`: shaft axis north and
+    /// east of the case origin, radius, outflow depth z*, boundary layer ε (m)
+    /// and peak outflow (m/s).
+    MicroburstNorth,
+    MicroburstEast,
+    MicroburstRadius,
+    MicroburstOutflowDepth,
+    MicroburstBoundaryLayer,
+    MicroburstPeakOutflow,
 }
 
 /// How the identified wind varies: in time, uniform in space (`Time`), or as a
@@ -269,6 +287,12 @@ impl TuneParam {
             "initial_p" => (TuneParam::InitialP, std::f64::consts::PI / 180.0),
             "initial_q" => (TuneParam::InitialQ, std::f64::consts::PI / 180.0),
             "initial_r" => (TuneParam::InitialR, std::f64::consts::PI / 180.0),
+            "microburst_north" => (TuneParam::MicroburstNorth, 1.0),
+            "microburst_east" => (TuneParam::MicroburstEast, 1.0),
+            "microburst_radius" => (TuneParam::MicroburstRadius, 1.0),
+            "microburst_outflow_depth" => (TuneParam::MicroburstOutflowDepth, 1.0),
+            "microburst_boundary_layer" => (TuneParam::MicroburstBoundaryLayer, 1.0),
+            "microburst_peak_outflow" => (TuneParam::MicroburstPeakOutflow, 1.0),
             _ => return None,
         })
     }
@@ -290,6 +314,12 @@ impl TuneParam {
             TuneParam::InitialP => "initial_p",
             TuneParam::InitialQ => "initial_q",
             TuneParam::InitialR => "initial_r",
+            TuneParam::MicroburstNorth => "microburst_north",
+            TuneParam::MicroburstEast => "microburst_east",
+            TuneParam::MicroburstRadius => "microburst_radius",
+            TuneParam::MicroburstOutflowDepth => "microburst_outflow_depth",
+            TuneParam::MicroburstBoundaryLayer => "microburst_boundary_layer",
+            TuneParam::MicroburstPeakOutflow => "microburst_peak_outflow",
         }
     }
     /// Display unit of the parameter and its SI scale.
@@ -304,6 +334,12 @@ impl TuneParam {
             TuneParam::InitialP | TuneParam::InitialQ | TuneParam::InitialR => {
                 ("deg/s", std::f64::consts::PI / 180.0)
             }
+            TuneParam::MicroburstNorth
+            | TuneParam::MicroburstEast
+            | TuneParam::MicroburstRadius
+            | TuneParam::MicroburstOutflowDepth
+            | TuneParam::MicroburstBoundaryLayer => ("m", 1.0),
+            TuneParam::MicroburstPeakOutflow => ("m/s", 1.0),
             _ => ("1", 1.0),
         }
     }
@@ -343,6 +379,11 @@ pub struct Reconstruction {
     pub max_iterations: u64,
     /// How the identified wind varies in space.
     pub field: WindFieldKind,
+    /// The downburst hypothesis (its first guess; the tuned parameters replace
+    /// its values), flown through on top of the wind nodes.
+    pub microburst: Option<Microburst>,
+    /// What the derivative-free first stage did (if it ran).
+    pub first_stage: Option<first_stage::FirstStage>,
 }
 
 /// What the record says at the window start.
@@ -356,6 +397,10 @@ pub struct InitialRecord {
     pub theta_rad: f64,
     pub phi_rad: f64,
     pub psi_rad: f64,
+    /// Position north and east of the case origin, m: from the recorded latitude
+    /// and longitude, else zero (the window starts over the origin).
+    pub north_m: f64,
+    pub east_m: f64,
 }
 
 /// The initial state of the reconstruction (SI).
@@ -417,6 +462,9 @@ impl Reconstruction {
                 down,
             });
         }
+        if let Some(burst) = self.microburst_at(p) {
+            m.env.wind.components.push(WindComponent::Microburst(burst));
+        }
         // the case's own [tuning], with the unknowns in place of its values
         let mut tuning = self.base.tuning;
         for (i, (param, _, _)) in self.tune.iter().enumerate() {
@@ -448,10 +496,71 @@ impl Reconstruction {
     }
 
     fn bias(&self, p: &DVector<f64>, which: TuneParam) -> f64 {
+        self.tuned(p, which).unwrap_or(0.0)
+    }
+
+    /// The value of tuning parameter `which` in `p`, if it is an unknown.
+    fn tuned(&self, p: &DVector<f64>, which: TuneParam) -> Option<f64> {
         self.tune
             .iter()
             .position(|(t, _, _)| *t == which)
-            .map_or(0.0, |i| p[self.n_wind() + i])
+            .map(|i| p[self.n_wind() + i])
+    }
+
+    /// The downburst hypothesis with the unknowns of `p` in place of its guess.
+    pub fn microburst_at(&self, p: &DVector<f64>) -> Option<Microburst> {
+        let guess = self.microburst.as_ref()?;
+        let v = |which, base: f64| self.tuned(p, which).unwrap_or(base);
+        Some(Microburst::with_peak_outflow(
+            v(TuneParam::MicroburstNorth, guess.centre_north_m),
+            v(TuneParam::MicroburstEast, guess.centre_east_m),
+            v(TuneParam::MicroburstRadius, guess.radius_m),
+            v(TuneParam::MicroburstOutflowDepth, guess.outflow_depth_m),
+            v(TuneParam::MicroburstBoundaryLayer, guess.boundary_layer_m),
+            v(TuneParam::MicroburstPeakOutflow, guess.peak_outflow_m_s()),
+        ))
+    }
+
+    /// The wind (NED, m/s) the flight met at each node time: the nodes' plus
+    /// the downburst's at the positions `path` (from [`Self::path_at_nodes`]).
+    pub fn wind_met(&self, p: &DVector<f64>, path: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+        let n = self.node_times.len();
+        let burst = self.microburst_at(p).map(|b| WindField {
+            components: vec![WindComponent::Microburst(b)],
+        });
+        (0..n)
+            .map(|k| {
+                let mut w = Vector3::zeros();
+                for (a, &axis) in self.axes.iter().enumerate() {
+                    w[axis] = p[a * n + k];
+                }
+                if let (Some(f), Some(pos)) = (&burst, path.get(k)) {
+                    w += f.sample(self.node_times[k], pos).velocity_ned;
+                }
+                w
+            })
+            .collect()
+    }
+
+    /// The NED position (m) of the flight with parameters `p` at each wind
+    /// node time (the last reached if the flight diverges).
+    pub fn path_at_nodes(&self, p: &DVector<f64>) -> Vec<Vector3<f64>> {
+        let spacing = self
+            .node_times
+            .get(1)
+            .map_or(1.0, |t| t - self.node_times[0]);
+        let flight = self.flight(p, &[Var::North, Var::East, Var::AltMsl], 1.0 / spacing);
+        let elevation = self.base.env.plane.origin.elevation_m;
+        let pos = |r: &Vec<f64>| Vector3::new(r[0], r[1], elevation - r[2]);
+        (0..self.node_times.len())
+            .map(|k| {
+                flight
+                    .rows
+                    .get(k)
+                    .or(flight.rows.last())
+                    .map_or(Vector3::zeros(), pos)
+            })
+            .collect()
     }
 
     pub fn command(&self, t: f64) -> Controls {
@@ -595,7 +704,11 @@ impl Reconstruction {
 
     fn initial_state(&self, model: &Model, p: &DVector<f64>) -> StateVec {
         let i = self.initial_state_at(p);
-        let pos = Vector3::new(0.0, 0.0, model.env.plane.origin.elevation_m - i.altitude_m);
+        let pos = Vector3::new(
+            self.initial.north_m,
+            self.initial.east_m,
+            model.env.plane.origin.elevation_m - i.altitude_m,
+        );
         let u0 = self.command(0.0);
         crate::simulate::state_from_air_data(
             model,
@@ -707,6 +820,21 @@ impl Reconstruction {
                     integrals.clone(),
                 ));
                 node += 1;
+            }
+            // a sample falls within this step: its value is interpolated between the
+            // outputs at the two ends of the step, so observe the start unless the
+            // previous step's end was observed (the same whether the run started at the
+            // window start or at a checkpoint, which keeps the Jacobian's restarted
+            // columns consistent with the nominal run)
+            let step_end = sim.time_s + dt;
+            let due_in_step = self
+                .references
+                .iter()
+                .enumerate()
+                .any(|(j, r)| next[j] < r.times.len() && r.times[next[j]] <= step_end + 1e-9);
+            if due_in_step && prev_t != sim.time_s {
+                prev = sim.observe();
+                prev_t = sim.time_s;
             }
             let u = self.command_at(sim.time_s, &sim.state, &mut integrals);
             if let Err(e) = sim.step(&u) {
@@ -891,9 +1019,13 @@ pub struct FitReport {
     /// Correlation matrix of the tuning parameters (rows and columns in `tuning` order).
     #[serde(deserialize_with = "nan_rows_if_null")]
     pub tuning_correlation: Vec<Vec<f64>>,
+    /// The derivative-free first stage, when it ran (a downburst hypothesis).
+    #[serde(default)]
+    pub first_stage: Option<first_stage::FirstStage>,
 }
 
-/// An identified wind node with ±1σ.
+/// The wind the flight met at a node time, with ±1σ: the identified node,
+/// plus the downburst hypothesis (if any) at the fitted flight's position.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct WindNode {
     pub time_s: f64,
@@ -1031,7 +1163,19 @@ fn build(
         theta_rad: theta,
         phi_rad: need(Var::Phi)?,
         psi_rad: need(Var::Psi)?,
+        north_m: 0.0,
+        east_m: 0.0,
     };
+    let mut initial = initial;
+    if let (Some(lat), Some(lon)) = (value_at(Var::Latitude), value_at(Var::Longitude)) {
+        let ned = case.environment.plane.ned_from_geodetic(
+            lat.to_degrees(),
+            lon.to_degrees(),
+            altitude_m,
+        );
+        initial.north_m = ned.x;
+        initial.east_m = ned.y;
+    }
     let mut drive = Vec::new();
     for (k, name) in fit.drive.iter().enumerate() {
         let key = format!("fit.drive[{k}]");
@@ -1231,6 +1375,14 @@ fn build(
         }
         tune.push((param, lo, hi));
     }
+    let microburst = match &fit.wind.microburst {
+        None => None,
+        Some(def) => Some(
+            def.microburst()
+                .map_err(|(f, e)| (format!("fit.wind.microburst{f}"), e))?,
+        ),
+    };
+    validate_microburst_bounds(microburst.as_ref(), &tune)?;
     let kin_times: Vec<f64> = node_times.iter().map(|t| t + t0).collect();
     let mut kin = kinematic::estimate(rec, atm, &kin_times, 2.0);
     let mut base = crate::simulate::model_of(case);
@@ -1268,6 +1420,8 @@ fn build(
         controls0,
         max_iterations: fit.max_iterations,
         field: fit.wind.field,
+        microburst,
+        first_stage: None,
     };
     // no AoA: the vertical wind triangle from the α that gives the recorded nz
     if !kin.vertical && rec.by_var(Var::Nz).is_some() {
@@ -1298,14 +1452,86 @@ fn build(
     });
     for (i, t) in fit.tune.iter().enumerate() {
         let (param, scale) = TuneParam::parse(&t.parameter).unwrap_or((TuneParam::DeltaCd, 1.0));
-        let default = if param == TuneParam::ThrustFactor {
-            1.0
-        } else {
-            0.0
+        let default = match (param, &problem.microburst) {
+            (TuneParam::ThrustFactor, _) => 1.0,
+            (TuneParam::MicroburstNorth, Some(m)) => m.centre_north_m,
+            (TuneParam::MicroburstEast, Some(m)) => m.centre_east_m,
+            (TuneParam::MicroburstRadius, Some(m)) => m.radius_m,
+            (TuneParam::MicroburstOutflowDepth, Some(m)) => m.outflow_depth_m,
+            (TuneParam::MicroburstBoundaryLayer, Some(m)) => m.boundary_layer_m,
+            (TuneParam::MicroburstPeakOutflow, Some(m)) => m.peak_outflow_m_s(),
+            _ => 0.0,
         };
-        p0[problem.n_wind() + i] = t.initial.unwrap_or(default) * scale;
+        let value = t.initial.unwrap_or(default);
+        if !(t.bounds[0]..=t.bounds[1]).contains(&value) {
+            return Err((
+                format!("fit.tune[{i}].bounds"),
+                format!(
+                    "the first guess {value} (from [fit.wind] microburst) is outside the bounds {:?}",
+                    t.bounds
+                ),
+            ));
+        }
+        p0[problem.n_wind() + i] = value * scale;
+    }
+    // with a downburst hypothesis the nodes carry the rest of the wind met: the
+    // triangle's estimate less the downburst's along the flight (flown twice, the
+    // second time with the first pass's nodes)
+    if fit.wind.initial == "kinematic" && problem.microburst.is_some() {
+        problem.first_stage = first_stage::place_microburst(&mut problem, &mut p0, &kin);
+        let kinematic_nodes = p0.clone();
+        let mut burst_only = p0.clone();
+        burst_only.rows_mut(0, problem.n_wind()).fill(0.0);
+        for _ in 0..2 {
+            let path = problem.path_at_nodes(&p0);
+            let met = problem.wind_met(&burst_only, &path);
+            for (a, &axis) in problem.axes.iter().enumerate() {
+                for (k, w) in met.iter().enumerate() {
+                    p0[a * n + k] = kinematic_nodes[a * n + k] - w[axis];
+                }
+            }
+        }
     }
     Ok((problem, p0, kin))
+}
+
+/// Checks that the `microburst_*` unknowns have a downburst to tune and that
+/// their bounds keep it a downburst (radius and boundary layer positive, the
+/// outflow deeper than the boundary layer).
+fn validate_microburst_bounds(
+    guess: Option<&Microburst>,
+    tune: &[(TuneParam, f64, f64)],
+) -> Result<(), KeyErr> {
+    let range = |which: TuneParam, fixed: f64| {
+        tune.iter()
+            .find(|(t, _, _)| *t == which)
+            .map_or((fixed, fixed), |(_, lo, hi)| (*lo, *hi))
+    };
+    let Some(m) = guess else {
+        return match tune
+            .iter()
+            .position(|(t, _, _)| t.name().starts_with("microburst_"))
+        {
+            Some(k) => Err((
+                format!("fit.tune[{k}].parameter"),
+                "a microburst parameter needs a downburst hypothesis: [fit.wind] microburst = { north, east, radius, outflow_depth, boundary_layer, peak_outflow }".into(),
+            )),
+            None => Ok(()),
+        };
+    };
+    let radius = range(TuneParam::MicroburstRadius, m.radius_m);
+    let layer = range(TuneParam::MicroburstBoundaryLayer, m.boundary_layer_m);
+    let depth = range(TuneParam::MicroburstOutflowDepth, m.outflow_depth_m);
+    if radius.0 <= 0.0 || layer.0 <= 0.0 || depth.0 <= layer.1 {
+        return Err((
+            "fit.tune".into(),
+            format!(
+                "the microburst bounds must keep radius > 0 (lowest {} m), boundary_layer > 0 (lowest {} m) and outflow_depth above boundary_layer (lowest depth {} m, highest layer {} m)",
+                radius.0, layer.0, depth.0, layer.1
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// A channel's valid samples in [t0, t1], with times from t0 (case time).
@@ -1354,25 +1580,34 @@ pub fn run(case_path: &Path, case: &Case) -> Result<FitOutcome, FileError> {
         .take_problem()
         .ok_or_else(|| FileError::whole(case_path, "the fit lost its problem".to_string()))?;
     let after = problem.simulate(&params, None);
-    // covariance from the Jacobian at the solution: (JᵀJ)⁻¹ in units of σ²
     let j = problem.jacobian_at(&params);
-    let jtj = j.transpose() * &j;
-    // rank of J with its columns scaled to unit norm (unknowns of different units compare fairly)
+    // rank of J with its columns scaled to unit norm (unknowns of different units
+    // compare fairly), and the covariance (JᵀJ)⁻¹ in units of σ² from the same
+    // scaled SVD: D (V Σ⁻² Vᵀ) D with D the column scales, so that unknowns of very
+    // different sizes (a drag increment, a downburst's centre in metres) do not
+    // drown each other's singular values
     let mut scaled = j.clone();
-    for mut c in scaled.column_iter_mut() {
+    let mut column_scale = DVector::from_element(n, 1.0);
+    for (k, mut c) in scaled.column_iter_mut().enumerate() {
         let norm = c.norm();
         if norm > 0.0 {
             c /= norm;
+            column_scale[k] = 1.0 / norm;
         }
     }
-    let sv = scaled.svd(false, false).singular_values;
+    let svd = scaled.svd(false, true);
+    let sv = &svd.singular_values;
     let max_sv = sv.max();
     let rank = sv.iter().filter(|s| **s > max_sv * 1e-8).count();
-    let svd = jtj.svd(true, true);
-    let max_jtj = svd.singular_values.max();
-    let cov = svd
-        .pseudo_inverse(max_jtj * 1e-14)
-        .unwrap_or_else(|_| DMatrix::zeros(n, n));
+    let mut cov = DMatrix::zeros(n, n);
+    if let Some(v_t) = &svd.v_t {
+        for (k, s) in sv.iter().enumerate() {
+            if *s > max_sv * 1e-8 {
+                let v = v_t.row(k).transpose().component_mul(&column_scale);
+                cov += (&v * v.transpose()) / (s * s);
+            }
+        }
+    }
     let sigma_of = |i: usize| cov[(i, i)].max(0.0).sqrt();
     let mut diagnostics = Vec::new();
     let missing: Vec<&str> = [
@@ -1438,28 +1673,53 @@ pub fn run(case_path: &Path, case: &Case) -> Result<FitOutcome, FileError> {
                 .collect()
         })
         .collect();
+    // the wind met at the node times, and its σ from the covariance of the
+    // unknowns it depends on (its node, and the downburst's parameters at the
+    // fitted path: derivatives by central differences there)
     let nodes = problem.node_times.len();
-    let wind_value = |axis: usize, k: usize, p: &DVector<f64>| {
-        problem
-            .axes
+    let path = problem.path_at_nodes(&params);
+    let met = problem.wind_met(&params, &path);
+    let burst_indices: Vec<usize> = (0..problem.tune.len())
+        .filter(|i| problem.tune[*i].0.name().starts_with("microburst_"))
+        .map(|i| problem.n_wind() + i)
+        .collect();
+    let burst_slopes: Vec<Vec<Vector3<f64>>> = burst_indices
+        .iter()
+        .map(|&j| {
+            let h = 1e-4 * (1.0 + params[j].abs());
+            let (mut up, mut down) = (params.clone(), params.clone());
+            up[j] += h;
+            down[j] -= h;
+            let (a, b) = (problem.wind_met(&up, &path), problem.wind_met(&down, &path));
+            a.iter().zip(&b).map(|(a, b)| (a - b) / (2.0 * h)).collect()
+        })
+        .collect();
+    let sigma_met = |axis: usize, k: usize| {
+        let mut grad: Vec<(usize, f64)> = burst_indices
             .iter()
-            .position(|a| *a == axis)
-            .map_or((0.0, 0.0), |a| (p[a * nodes + k], sigma_of(a * nodes + k)))
+            .zip(&burst_slopes)
+            .map(|(&j, slope)| (j, slope[k][axis]))
+            .collect();
+        if let Some(a) = problem.axes.iter().position(|a| *a == axis) {
+            grad.push((a * nodes + k, 1.0));
+        }
+        let mut var = 0.0;
+        for (i, gi) in &grad {
+            for (j, gj) in &grad {
+                var += gi * gj * cov[(*i, *j)];
+            }
+        }
+        var.max(0.0).sqrt()
     };
     let wind_nodes = (0..nodes)
-        .map(|k| {
-            let (n_, sn) = wind_value(0, k, &params);
-            let (e_, se) = wind_value(1, k, &params);
-            let (d_, sd) = wind_value(2, k, &params);
-            WindNode {
-                time_s: problem.node_times[k],
-                north_m_s: n_,
-                east_m_s: e_,
-                down_m_s: d_,
-                sigma_north_m_s: sn,
-                sigma_east_m_s: se,
-                sigma_down_m_s: sd,
-            }
+        .map(|k| WindNode {
+            time_s: problem.node_times[k],
+            north_m_s: met[k].x,
+            east_m_s: met[k].y,
+            down_m_s: met[k].z,
+            sigma_north_m_s: sigma_met(0, k),
+            sigma_east_m_s: sigma_met(1, k),
+            sigma_down_m_s: sigma_met(2, k),
         })
         .collect();
     // RMS of recorded − simulated (with the sensor biases of the parameters used), display units
@@ -1533,6 +1793,7 @@ pub fn run(case_path: &Path, case: &Case) -> Result<FitOutcome, FileError> {
         wind_nodes,
         kinematic_wind: kin,
         tuning_correlation: corr,
+        first_stage: problem.first_stage.clone(),
     };
     Ok(FitOutcome {
         report,
@@ -1619,6 +1880,8 @@ fn s0_scenario(case_path: &Path, out: &FitOutcome) -> Result<String, String> {
         ("beta", q(i.beta_rad.to_degrees(), "deg")),
         ("bank", q(phi.to_degrees(), "deg")),
         ("heading", q(psi.to_degrees().rem_euclid(360.0), "deg")),
+        ("north", q(prob.initial.north_m, "m")),
+        ("east", q(prob.initial.east_m, "m")),
         ("p", q(i.rates_rad_s.x.to_degrees(), "deg/s")),
         ("q", q(i.rates_rad_s.y.to_degrees(), "deg/s")),
         ("r", q(i.rates_rad_s.z.to_degrees(), "deg/s")),
@@ -1742,29 +2005,58 @@ fn s0_scenario(case_path: &Path, out: &FitOutcome) -> Result<String, String> {
         processes.extend(old.iter().cloned());
     }
     doc.insert("processes".into(), Value::Array(processes));
-    // the identified wind replaces the case's
-    let nodes = &out.report.wind_nodes;
-    let col =
-        |f: &dyn Fn(&WindNode) -> f64| Value::Array(nodes.iter().map(|n| num(f(n))).collect());
+    // the identified wind replaces the case's: the nodes, and the downburst
+    let n = prob.node_times.len();
+    let axis_column = |axis: usize| {
+        Value::Array(
+            (0..n)
+                .map(|k| {
+                    prob.axes
+                        .iter()
+                        .position(|a| *a == axis)
+                        .map_or(num(0.0), |a| num(p[a * n + k]))
+                })
+                .collect(),
+        )
+    };
     let argument = match prob.field {
         WindFieldKind::Time => "time",
         WindFieldKind::Frozen => "path_time",
     };
-    doc.insert(
-        "wind".into(),
-        Value::Array(vec![table(vec![(
-            "profile",
+    let mut wind = vec![table(vec![(
+        "profile",
+        table(vec![
+            ("argument", Value::String(argument.into())),
+            ("argument_unit", Value::String("s".into())),
+            (
+                "breakpoints",
+                Value::Array(prob.node_times.iter().map(|t| num(*t)).collect()),
+            ),
+            ("unit", Value::String("m/s".into())),
+            ("north", axis_column(0)),
+            ("east", axis_column(1)),
+            ("down", axis_column(2)),
+        ]),
+    )])];
+    if let Some(b) = prob.microburst_at(p) {
+        // full precision: the S0 flight must meet the fitted field
+        let metres = |x: f64| Value::String(format!("{x} m"));
+        wind.push(table(vec![(
+            "microburst",
             table(vec![
-                ("argument", Value::String(argument.into())),
-                ("argument_unit", Value::String("s".into())),
-                ("breakpoints", col(&|n| n.time_s)),
-                ("unit", Value::String("m/s".into())),
-                ("north", col(&|n| n.north_m_s)),
-                ("east", col(&|n| n.east_m_s)),
-                ("down", col(&|n| n.down_m_s)),
+                ("north", metres(b.centre_north_m)),
+                ("east", metres(b.centre_east_m)),
+                ("radius", metres(b.radius_m)),
+                ("outflow_depth", metres(b.outflow_depth_m)),
+                ("boundary_layer", metres(b.boundary_layer_m)),
+                (
+                    "peak_outflow",
+                    Value::String(format!("{} m/s", b.peak_outflow_m_s())),
+                ),
             ]),
-        )])]),
-    );
+        )]));
+    }
+    doc.insert("wind".into(), Value::Array(wind));
     let mut tuning = match doc.get("tuning") {
         Some(Value::Table(t)) => t.clone(),
         _ => Table::new(),

@@ -192,6 +192,34 @@ pub struct MicroburstDef {
     pub peak_outflow: String,
 }
 
+impl MicroburstDef {
+    /// The downburst these quantities describe; on error the field (".radius",
+    /// or "" for the whole) and what was expected.
+    pub fn microburst(&self) -> Result<crate::dynamics::wind::Microburst, (String, String)> {
+        let get = |f: &str, text: &str, dim: Dimension| {
+            units::parse_quantity_of(text, dim).map_err(|e| (format!(".{f}"), e.to_string()))
+        };
+        let radius = get("radius", &self.radius, Dimension::Length)?;
+        let depth = get("outflow_depth", &self.outflow_depth, Dimension::Length)?;
+        let layer = get("boundary_layer", &self.boundary_layer, Dimension::Length)?;
+        let peak = get("peak_outflow", &self.peak_outflow, Dimension::Velocity)?;
+        if !(radius > 0.0 && layer > 0.0 && depth > layer && peak.is_finite()) {
+            return Err((
+                String::new(),
+                "expected radius > 0 and 0 < boundary_layer < outflow_depth".into(),
+            ));
+        }
+        Ok(crate::dynamics::wind::Microburst::with_peak_outflow(
+            get("north", &self.north, Dimension::Length)?,
+            get("east", &self.east, Dimension::Length)?,
+            radius,
+            depth,
+            layer,
+            peak,
+        ))
+    }
+}
+
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProfileDef {
@@ -677,30 +705,10 @@ fn wind_field(defs: &[WindDef]) -> Result<WindField, KeyError> {
         let key = |f: &str| format!("wind[{k}].{f}");
         let q = |f: &str, t: &Option<String>| quantity(&key(f), t, Dimension::Velocity);
         if let Some(m) = &w.microburst {
-            let get = |f: &str, text: &str, dim: Dimension| {
-                units::parse_quantity_of(text, dim)
-                    .map_err(|e| (key(&format!("microburst.{f}")), e.to_string()))
-            };
-            let radius = get("radius", &m.radius, Dimension::Length)?;
-            let depth = get("outflow_depth", &m.outflow_depth, Dimension::Length)?;
-            let layer = get("boundary_layer", &m.boundary_layer, Dimension::Length)?;
-            let peak = get("peak_outflow", &m.peak_outflow, Dimension::Velocity)?;
-            if !(radius > 0.0 && layer > 0.0 && depth > layer && peak.is_finite()) {
-                return Err((
-                    key("microburst"),
-                    "expected radius > 0 and 0 < boundary_layer < outflow_depth".into(),
-                ));
-            }
-            components.push(WindComponent::Microburst(
-                crate::dynamics::wind::Microburst::with_peak_outflow(
-                    get("north", &m.north, Dimension::Length)?,
-                    get("east", &m.east, Dimension::Length)?,
-                    radius,
-                    depth,
-                    layer,
-                    peak,
-                ),
-            ));
+            let burst = m
+                .microburst()
+                .map_err(|(f, e)| (key(&format!("microburst{f}")), e))?;
+            components.push(WindComponent::Microburst(burst));
             continue;
         }
         if let Some(p) = &w.profile {

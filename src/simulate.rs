@@ -324,7 +324,7 @@ pub fn run_until(
         }
         executor.freeze_states(&mut sim);
         if step % every == 0 {
-            o = sim.outputs();
+            o = sim.outputs_and_keep();
             record(&o, &mut flight);
             if end(&o) {
                 break;

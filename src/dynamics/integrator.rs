@@ -8,7 +8,7 @@
 //! the vocabulary's limits stops with a [`Divergence`] naming the variable,
 //! its value and the time; it never panics.
 
-use super::model::{Controls, Model, N_STATE, Outputs, StateVec, ix};
+use super::model::{Controls, Model, N_STATE, Outputs, StatePart, StateVec, ix};
 use crate::aircraft::{ControlLimit, ControlLimits, MAX_ENGINES};
 use crate::vars::Var;
 
@@ -59,13 +59,14 @@ pub struct Simulation<'m> {
     kept: Option<Kept>,
 }
 
-/// A derivative and the time, state and controls it belongs to.
+/// A derivative and the time, state and controls it belongs to, with the part
+/// of its evaluation that does not depend on the controls.
 #[derive(Debug, Clone)]
 struct Kept {
-    time_s: f64,
     state: StateVec,
     controls: Controls,
     derivative: StateVec,
+    part: StatePart,
 }
 
 #[inline]
@@ -168,8 +169,17 @@ impl<'m> Simulation<'m> {
         let x = &self.state;
         let m = self.model;
         let k1 = match self.kept.take() {
-            // the derivative observed at this very time, state and controls: the same numbers
-            Some(k) if k.time_s == t && k.state == *x && k.controls == *u => k.derivative,
+            // observed at this very time and state: the same numbers, with the controls
+            // the same, or from the observation's control-free part if only they moved
+            Some(k) if k.part.time_s == t && k.state == *x => {
+                if k.controls == *u {
+                    k.derivative
+                } else if k.controls.wind_gates == u.wind_gates {
+                    m.derivatives_with(&k.part, x, u, None, None)
+                } else {
+                    m.derivatives(t, x, u, None, None)
+                }
+            }
             _ => m.derivatives(t, x, u, None, None),
         };
         let k2 = m.derivatives(t + 0.5 * dt, &(x + k1 * (0.5 * dt)), u, None, None);
@@ -204,18 +214,30 @@ impl<'m> Simulation<'m> {
     /// [`Simulation::observe`], keeping the derivative the observation evaluates: the
     /// next step uses it as its first RK4 stage if its actuated controls are the ones
     /// observed (and time and state have not been changed meanwhile), which saves one
-    /// of the step's model evaluations and gives the same numbers.
+    /// of the step's model evaluations and gives the same numbers; if only the controls
+    /// moved, the stage reuses the observation's control-free part ([`StatePart`]).
     pub fn observe_and_keep(&mut self) -> Outputs {
         let mut o = [0.0; super::model::N_VARS];
+        let part = self
+            .model
+            .state_part(self.time_s, &self.state, &self.controls.wind_gates);
         let derivative =
             self.model
-                .derivatives(self.time_s, &self.state, &self.controls, Some(&mut o), None);
+                .derivatives_with(&part, &self.state, &self.controls, Some(&mut o), None);
         self.kept = Some(Kept {
-            time_s: self.time_s,
             state: self.state,
             controls: self.controls,
             derivative,
+            part,
         });
+        o
+    }
+
+    /// [`Simulation::outputs`] (all variables, geodetic position included), keeping
+    /// the derivative as [`Simulation::observe_and_keep`] does.
+    pub fn outputs_and_keep(&mut self) -> Outputs {
+        let mut o = self.observe_and_keep();
+        self.model.add_geodetic(&self.state, &mut o);
         o
     }
 

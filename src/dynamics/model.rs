@@ -16,7 +16,7 @@ use super::atmosphere::{self, Atmosphere};
 use super::earth::TangentPlane;
 use super::ground::{self, GearInputs, Ground, Runway};
 use super::propulsion::{self, SharedThrustArgs};
-use super::wind::{MAX_WIND_GATES, WindField, WindGate};
+use super::wind::{MAX_WIND_GATES, WindField, WindGate, WindSample};
 use crate::aircraft::aero::N_AERO_INPUTS;
 use crate::aircraft::{AeroInput, Aircraft, MAX_ENGINES, MassProperties};
 use crate::units::G0_M_S2;
@@ -175,6 +175,38 @@ pub struct ForcesMoments {
     pub thrust_n: [f64; MAX_ENGINES],
 }
 
+/// The part of one evaluation of the model that depends on time, state and the
+/// wind gates only (see [`Model::state_part`]): what a second evaluation at the
+/// same point with other control positions can reuse.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StatePart {
+    pub time_s: f64,
+    pub pos: Vector3<f64>,
+    pub vel_b: Vector3<f64>,
+    pub quat: [f64; 4],
+    pub omega: Vector3<f64>,
+    pub r_nb: Matrix3<f64>,
+    pub r_bn: Matrix3<f64>,
+    pub h_msl: f64,
+    pub air: atmosphere::AirState,
+    pub vel_ned: Vector3<f64>,
+    pub wind: WindSample,
+    pub wind_b: Vector3<f64>,
+    pub vel_air_b: Vector3<f64>,
+    pub tas: f64,
+    pub v_safe: f64,
+    pub alpha: f64,
+    pub beta: f64,
+    pub qbar: f64,
+    pub mach: f64,
+    pub hp: f64,
+    pub spatial_gradient: bool,
+    pub height_agl: f64,
+    /// The aerodynamic inputs that do not depend on the controls (the rest zero).
+    pub inputs: [f64; N_AERO_INPUTS],
+    pub body_from_wind: Matrix3<f64>,
+}
+
 /// Rotation body → NED of a quaternion (q0 scalar first; normalised here).
 #[inline]
 pub fn ned_from_body(q: &[f64; 4]) -> Matrix3<f64> {
@@ -280,6 +312,18 @@ impl Model {
         out: Option<&mut Outputs>,
         parts: Option<&mut ForcesMoments>,
     ) -> StateVec {
+        let sp = self.state_part(t, x, &u.wind_gates);
+        self.derivatives_with(&sp, x, u, out, parts)
+    }
+
+    /// The part of an evaluation that depends on time, state and the wind gates
+    /// only, not on the other controls: atmosphere, wind, air data, attitude.
+    pub fn state_part(
+        &self,
+        t: f64,
+        x: &StateVec,
+        wind_gates: &[WindGate; MAX_WIND_GATES],
+    ) -> StatePart {
         let ac = &self.aircraft;
         let pos = Vector3::new(x[0], x[1], x[2]);
         let vel_b = Vector3::new(x[3], x[4], x[5]);
@@ -295,7 +339,7 @@ impl Model {
         let wind = self
             .env
             .wind
-            .sample_gated(t, &pos, &u.wind_gates)
+            .sample_gated(t, &pos, wind_gates)
             .with_path_gradient(&vel_ned);
         let wind_b = r_bn * wind.velocity_ned;
         let vel_air_b = vel_b - wind_b;
@@ -326,29 +370,18 @@ impl Model {
         let height_agl = ground.height_m(&pos);
         let arp_height = ground.height_m(&(pos + r_nb * self.arp_body));
 
-        // aerodynamic inputs
-        let (b, c, s) = (ac.span_m, ac.chord_m, ac.wing_area_m2);
-        let aero = &ac.aero;
-        let mut inp = [0.0; N_AERO_INPUTS];
-        inp[AeroInput::Alpha as usize] = alpha;
-        inp[AeroInput::Beta as usize] = beta;
-        inp[AeroInput::AbsBeta as usize] = beta.abs();
-        inp[AeroInput::Mach as usize] = mach;
-        inp[AeroInput::Flap as usize] = u.flap;
-        inp[AeroInput::FlapNorm as usize] = u.flap / aero.flap_max_rad;
-        inp[AeroInput::Gear as usize] = u.gear;
-        inp[AeroInput::SpoilerNorm as usize] = u.spoiler / aero.spoiler_max_rad;
-        inp[AeroInput::AirbrakeNorm as usize] = u.airbrake / aero.airbrake_max_rad;
-        inp[AeroInput::Elevator as usize] = u.elevator;
-        inp[AeroInput::AbsElevator as usize] = u.elevator.abs();
-        inp[AeroInput::Aileron as usize] = u.aileron;
-        inp[AeroInput::Rudder as usize] = u.rudder;
-        inp[AeroInput::PHat as usize] = omega_air.x * b / (2.0 * v_safe);
-        inp[AeroInput::QHat as usize] = omega_air.y * c / (2.0 * v_safe);
-        inp[AeroInput::RHat as usize] = omega_air.z * b / (2.0 * v_safe);
-        inp[AeroInput::HeightOverSpan as usize] = (arp_height / b).max(0.0);
-        inp[AeroInput::Rain as usize] = u.rain;
-        inp[AeroInput::Phi as usize] = r_nb[(2, 1)].atan2(r_nb[(2, 2)]);
+        // the aerodynamic inputs of the state
+        let (b, c) = (ac.span_m, ac.chord_m);
+        let mut inputs = [0.0; N_AERO_INPUTS];
+        inputs[AeroInput::Alpha as usize] = alpha;
+        inputs[AeroInput::Beta as usize] = beta;
+        inputs[AeroInput::AbsBeta as usize] = beta.abs();
+        inputs[AeroInput::Mach as usize] = mach;
+        inputs[AeroInput::PHat as usize] = omega_air.x * b / (2.0 * v_safe);
+        inputs[AeroInput::QHat as usize] = omega_air.y * c / (2.0 * v_safe);
+        inputs[AeroInput::RHat as usize] = omega_air.z * b / (2.0 * v_safe);
+        inputs[AeroInput::HeightOverSpan as usize] = (arp_height / b).max(0.0);
+        inputs[AeroInput::Phi as usize] = r_nb[(2, 1)].atan2(r_nb[(2, 2)]);
 
         // wind → body rotation for aerodynamic forces (wind axes: -D, Y, -L)
         let (sa, ca) = alpha.sin_cos();
@@ -364,6 +397,88 @@ impl Model {
             -sa * sb,
             ca,
         );
+        StatePart {
+            time_s: t,
+            pos,
+            vel_b,
+            quat,
+            omega,
+            r_nb,
+            r_bn,
+            h_msl,
+            air,
+            vel_ned,
+            wind,
+            wind_b,
+            vel_air_b,
+            tas,
+            v_safe,
+            alpha,
+            beta,
+            qbar,
+            mach,
+            hp,
+            spatial_gradient,
+            height_agl,
+            inputs,
+            body_from_wind,
+        }
+    }
+
+    /// [`Model::derivatives`] from the [`StatePart`] of the same time, state and wind gates.
+    pub fn derivatives_with(
+        &self,
+        sp: &StatePart,
+        x: &StateVec,
+        u: &Controls,
+        out: Option<&mut Outputs>,
+        parts: Option<&mut ForcesMoments>,
+    ) -> StateVec {
+        let ac = &self.aircraft;
+        let StatePart {
+            time_s: _,
+            pos,
+            vel_b,
+            quat,
+            omega,
+            r_nb,
+            r_bn,
+            h_msl,
+            air,
+            vel_ned,
+            wind,
+            wind_b,
+            vel_air_b,
+            tas,
+            v_safe,
+            alpha,
+            beta,
+            qbar,
+            mach,
+            hp,
+            spatial_gradient,
+            height_agl,
+            inputs: _,
+            body_from_wind,
+        } = *sp;
+        let t = sp.time_s;
+        let ground = &self.env.ground;
+
+        // aerodynamic inputs: the state's and the controls'
+        let (b, c, s) = (ac.span_m, ac.chord_m, ac.wing_area_m2);
+        let aero = &ac.aero;
+        let mut inp = sp.inputs;
+        inp[AeroInput::Flap as usize] = u.flap;
+        inp[AeroInput::FlapNorm as usize] = u.flap / aero.flap_max_rad;
+        inp[AeroInput::Gear as usize] = u.gear;
+        inp[AeroInput::SpoilerNorm as usize] = u.spoiler / aero.spoiler_max_rad;
+        inp[AeroInput::AirbrakeNorm as usize] = u.airbrake / aero.airbrake_max_rad;
+        inp[AeroInput::Elevator as usize] = u.elevator;
+        inp[AeroInput::AbsElevator as usize] = u.elevator.abs();
+        inp[AeroInput::Aileron as usize] = u.aileron;
+        inp[AeroInput::Rudder as usize] = u.rudder;
+        inp[AeroInput::Rain as usize] = u.rain;
+
         let tune = &self.tuning;
         let aero_force = |inp: &mut [f64; N_AERO_INPUTS]| {
             let [cl, cd, cy] = aero.forces(inp);
@@ -674,13 +789,18 @@ impl Model {
     /// All vocabulary variables at a state.
     pub fn outputs(&self, t: f64, x: &StateVec, u: &Controls) -> Outputs {
         let mut o = self.observe(t, x, u);
+        self.add_geodetic(x, &mut o);
+        o
+    }
+
+    /// Fills latitude and longitude (which [`Model::observe`] leaves NaN) of state `x`.
+    pub fn add_geodetic(&self, x: &StateVec, o: &mut Outputs) {
         let (lat, lon, _) = self
             .env
             .plane
             .geodetic_from_ned(&Vector3::new(x[0], x[1], x[2]));
         o[Var::Latitude as usize] = lat.to_radians();
         o[Var::Longitude as usize] = lon.to_radians();
-        o
     }
 
     /// Every vocabulary variable except the geodetic position (latitude and longitude

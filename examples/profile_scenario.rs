@@ -15,8 +15,13 @@ fn main() {
         return;
     };
     if std::env::var("MODE").as_deref() == Ok("bare") {
+        // as many steps as S1 takes to its stop event (`MODE=scenario` prints it)
+        let steps: usize = std::env::var("STEPS")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(7569);
         let mut sim = Simulation::new(&model, x0, u0, case.dt_s);
-        for _ in 0..7822 {
+        for _ in 0..steps {
             if sim.step(&u0).is_err() {
                 break;
             }

@@ -94,6 +94,13 @@ pub struct Executor<'s> {
     /// For each task process and each of its controls: the (observer process,
     /// elementary observer) pairs that feed it.
     feeds: Vec<Vec<Vec<(usize, usize)>>>,
+    /// Indices of the observer processes, the task processes, the processes that
+    /// freeze a state variable, and all the others (each list ascending: the order
+    /// of work is that of the scenario file).
+    observer_procs: Vec<usize>,
+    task_procs: Vec<usize>,
+    state_freeze_procs: Vec<usize>,
+    other_procs: Vec<usize>,
 }
 
 impl<'s> Executor<'s> {
@@ -123,7 +130,16 @@ impl<'s> Executor<'s> {
                 _ => Vec::new(),
             })
             .collect();
+        let of_kind = |pick: fn(&Kind) -> bool| -> Vec<usize> {
+            (0..scenario.processes.len())
+                .filter(|&k| pick(&scenario.processes[k].kind))
+                .collect()
+        };
         Executor {
+            observer_procs: of_kind(|k| matches!(k, Kind::Observer(_))),
+            task_procs: of_kind(|k| matches!(k, Kind::Task(_))),
+            state_freeze_procs: of_kind(|k| matches!(k, Kind::Freeze(FreezeTarget::State(_)))),
+            other_procs: of_kind(|k| !matches!(k, Kind::Observer(_) | Kind::Task(_))),
             scenario,
             events: vec![EventRun::default(); scenario.events.len()],
             procs: vec![ProcRun::default(); scenario.processes.len()],
@@ -184,6 +200,10 @@ impl<'s> Executor<'s> {
         let dt = 2.0 * self.half_step_s;
         // 1. events
         for (i, e) in sc.events.iter().enumerate() {
+            if self.events[i].state == EventState::Recognized {
+                // recognised for good: nothing more to do (event::update returns at once)
+                continue;
+            }
             let pre = e.if_event.is_none_or(|j| self.events[j].happened());
             if event::update(e, &mut self.events[i], t, o, pre, self.half_step_s) {
                 self.log.events.push(Recognition {
@@ -277,7 +297,8 @@ impl<'s> Executor<'s> {
         cmd.wind_gates = previous.wind_gates;
         let limits = &model.aircraft.controls;
         let mut yaw_damper = 0.0;
-        for k in 0..sc.processes.len() {
+        for i in 0..self.other_procs.len() {
+            let k = self.other_procs[i];
             let p = &sc.processes[k];
             let st = self.procs[k].state();
             match (&p.kind, st) {
@@ -387,7 +408,7 @@ impl<'s> Executor<'s> {
             }
         }
         // observers observe; tasks move their controls
-        for k in 0..sc.processes.len() {
+        for &k in &self.observer_procs {
             if self.procs[k].state() != ProcessState::Active {
                 continue;
             }
@@ -404,7 +425,7 @@ impl<'s> Executor<'s> {
                 }
             }
         }
-        for k in 0..sc.processes.len() {
+        for &k in &self.task_procs {
             if self.procs[k].state() != ProcessState::Active {
                 continue;
             }
@@ -493,7 +514,8 @@ impl<'s> Executor<'s> {
 
     /// After a step: hold the frozen state variables (virtual freezing).
     pub fn freeze_states(&self, sim: &mut Simulation<'_>) {
-        for (k, p) in self.scenario.processes.iter().enumerate() {
+        for &k in &self.state_freeze_procs {
+            let p = &self.scenario.processes[k];
             if self.procs[k].state() != ProcessState::Active {
                 continue;
             }

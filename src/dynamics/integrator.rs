@@ -168,7 +168,7 @@ impl<'m> Simulation<'m> {
         let t = self.time_s;
         let x = &self.state;
         let m = self.model;
-        let k1 = match self.kept.take() {
+        let k1 = match &self.kept {
             // observed at this very time and state: the same numbers, with the controls
             // the same, or from the observation's control-free part if only they moved
             Some(k) if k.part.time_s == t && k.state == *x => {
@@ -182,6 +182,7 @@ impl<'m> Simulation<'m> {
             }
             _ => m.derivatives(t, x, u, None, None),
         };
+        self.kept = None;
         let k2 = m.derivatives(t + 0.5 * dt, &(x + k1 * (0.5 * dt)), u, None, None);
         let k3 = m.derivatives(t + 0.5 * dt, &(x + k2 * (0.5 * dt)), u, None, None);
         let k4 = m.derivatives(t + dt, &(x + k3 * dt), u, None, None);

@@ -318,6 +318,7 @@ impl Model {
 
     /// The part of an evaluation that depends on time, state and the wind gates
     /// only, not on the other controls: atmosphere, wind, air data, attitude.
+    #[inline(always)]
     pub fn state_part(
         &self,
         t: f64,
@@ -426,6 +427,7 @@ impl Model {
     }
 
     /// [`Model::derivatives`] from the [`StatePart`] of the same time, state and wind gates.
+    #[inline(always)]
     pub fn derivatives_with(
         &self,
         sp: &StatePart,
@@ -435,32 +437,14 @@ impl Model {
         parts: Option<&mut ForcesMoments>,
     ) -> StateVec {
         let ac = &self.aircraft;
-        let StatePart {
-            time_s: _,
-            pos,
-            vel_b,
-            quat,
-            omega,
-            r_nb,
-            r_bn,
-            h_msl,
-            air,
-            vel_ned,
-            wind,
-            wind_b,
-            vel_air_b,
-            tas,
-            v_safe,
-            alpha,
-            beta,
-            qbar,
-            mach,
-            hp,
-            spatial_gradient,
-            height_agl,
-            inputs: _,
-            body_from_wind,
-        } = *sp;
+        // the state part's fields by name (matrices and the wind by reference: no copies)
+        let (pos, vel_b, quat, omega) = (sp.pos, sp.vel_b, sp.quat, sp.omega);
+        let (r_nb, r_bn) = (&sp.r_nb, &sp.r_bn);
+        let (h_msl, air, vel_ned, wind) = (sp.h_msl, sp.air, sp.vel_ned, &sp.wind);
+        let (wind_b, vel_air_b, tas, v_safe) = (sp.wind_b, sp.vel_air_b, sp.tas, sp.v_safe);
+        let (alpha, beta, qbar, mach, hp) = (sp.alpha, sp.beta, sp.qbar, sp.mach, sp.hp);
+        let (spatial_gradient, height_agl) = (sp.spatial_gradient, sp.height_agl);
+        let body_from_wind = &sp.body_from_wind;
         let t = sp.time_s;
         let ground = &self.env.ground;
 

@@ -622,7 +622,7 @@ impl Model {
 
         if let Some(o) = out {
             let specific_force = (f_aero + f_thrust + f_gear) / mass;
-            let (phi, theta, psi) = euler_from_dcm(&r_nb);
+            let (phi, theta, psi) = euler_from_dcm(r_nb);
             let (rx, ry) = ground.runway_xy(&pos);
             let gs = (vel_ned.x * vel_ned.x + vel_ned.y * vel_ned.y).sqrt();
             let vel_air_ned = r_nb * vel_air_b;

@@ -2062,9 +2062,10 @@ fn s0_scenario(case_path: &Path, out: &FitOutcome) -> Result<String, String> {
         _ => Table::new(),
     };
     for (k, (param, _, _)) in prob.tune.iter().enumerate() {
-        // initial-state corrections are in [initial]; the accelerometer biases are
-        // the recorder's, not the model's
+        // initial-state corrections are in [initial], the downburst in [[wind]]; the
+        // accelerometer biases are the recorder's, not the model's
         if param.name().starts_with("initial_")
+            || param.name().starts_with("microburst_")
             || matches!(param, TuneParam::NzBias | TuneParam::NxBias)
         {
             continue;

@@ -24,10 +24,18 @@
 //! again from there on. Sample times come from the stream position (one
 //! second per subframe), so the time base survives damaged and lost
 //! subframes.
+//!
+//! The file is streamed through a [`ByteWindow`] (about 1 MiB at a time),
+//! so memory is that buffer and the mapped samples, not the file size
+//! (issue 4, "Speed"). Each subframe's words are unpacked once, and the
+//! samples are taken through per-subframe slot tables (which parameter's
+//! parts sit in which words) built from the layout before reading.
 
 use super::channel_map::ResolvedChannel;
+use super::window::ByteWindow;
 use super::{Channel, Format, ImportError, Importer, Position, RecorderMap, Recording, Warnings};
 use crate::units;
+use std::io::{Read, Seek};
 use std::path::{Path, PathBuf};
 
 /// Default sync words of subframes 1–4.
@@ -584,6 +592,28 @@ impl WordReader<'_> {
             }
         }
     }
+
+    /// All words of a subframe starting at bit `pos` into `out` (one per
+    /// element; 0 where the bytes end).
+    pub fn words_into(&self, pos: usize, out: &mut [u16]) {
+        match self.format {
+            WordFormat::Aligned16 if pos.is_multiple_of(8) => {
+                let from = self.bytes.get(pos / 8..).unwrap_or(&[]);
+                let mut pairs = from.chunks_exact(2);
+                for w in out.iter_mut() {
+                    *w = pairs
+                        .next()
+                        .map_or(0, |b| u16::from_le_bytes([b[0], b[1]]) & 0x0FFF);
+                }
+            }
+            _ => {
+                let stride = self.format.stride_bits();
+                for (k, w) in out.iter_mut().enumerate() {
+                    *w = self.word(pos + k * stride).unwrap_or(0);
+                }
+            }
+        }
+    }
 }
 
 /// What the reader found, besides the samples.
@@ -593,6 +623,8 @@ pub struct FrameStats {
     pub subframes_damaged: u64,
     pub sync_losses: u64,
     pub bytes_skipped: u64,
+    /// The largest the read buffer was (bounded, whatever the file size).
+    pub peak_buffer_bytes: u64,
 }
 
 /// The ARINC 717 importer.
@@ -607,9 +639,9 @@ impl Importer for Arinc717Importer {
         !head.is_empty()
     }
     fn import(&self, path: &Path, map: &RecorderMap) -> Result<Recording, ImportError> {
-        let bytes = std::fs::read(path).map_err(|e| ImportError::io(path, e))?;
+        let file = std::fs::File::open(path).map_err(|e| ImportError::io(path, e))?;
         let layout = load_layout(map)?;
-        import_bytes(&bytes, path, map, &layout).map(|(r, _)| r)
+        import_reader(file, path, map, &layout).map(|(r, _)| r)
     }
 }
 
@@ -623,57 +655,153 @@ pub fn load_layout(map: &RecorderMap) -> Result<Layout, ImportError> {
     Layout::load(&map.dir().join(&opts.layout))
 }
 
+/// Bytes read at a time; the read buffer stays near this size.
+const BLOCK_BYTES: usize = 1 << 20;
+/// Bytes kept behind the current subframe: a sync search starts up to half a
+/// subframe (at most 1024 words × 16 bits / 2 = 1 KiB) back.
+const KEEP_BEHIND_BYTES: usize = 4096;
+/// Sync search positions examined per window request (bits).
+const SCAN_BITS: usize = 8 * (BLOCK_BYTES / 2);
+
 struct Target {
     param: usize,
     compiled: usize,
     channel: usize,
 }
 
+/// One sample slot of a subframe: a target parameter's word, its parts
+/// (`parts[range]`) and the slot's time within the subframe.
+struct Slot {
+    target: usize,
+    word: u32,
+    parts: std::ops::Range<usize>,
+    dt_s: f64,
+}
+
+/// A part resolved for one slot: zero-based word index, bit shift, width.
+#[derive(Clone, Copy)]
+struct SlotPart {
+    word0: usize,
+    shift: u8,
+    width: u8,
+}
+
+/// The per-subframe tables (subframes 1..4): every sample slot in the
+/// order the samples are taken (targets in map order, then their words).
+fn slot_tables(
+    targets: &[Target],
+    compiled: &[CompiledParam],
+    wps: usize,
+) -> ([Vec<Slot>; 4], Vec<SlotPart>) {
+    let mut slots: [Vec<Slot>; 4] = Default::default();
+    let mut parts = Vec::new();
+    for (k, table) in slots.iter_mut().enumerate() {
+        for (ti, tg) in targets.iter().enumerate() {
+            let cp = &compiled[tg.compiled];
+            if !cp.subframes.contains(&((k + 1) as u8)) {
+                continue;
+            }
+            for &w in &cp.words {
+                let start = parts.len();
+                for &(off, lo, hi) in &cp.parts {
+                    // compile() checked 2 <= w + off <= wps
+                    let word0 = usize::try_from(i64::from(w) + off - 1).unwrap_or(0);
+                    parts.push(SlotPart {
+                        word0: word0.min(wps - 1),
+                        shift: lo - 1,
+                        width: hi - lo + 1,
+                    });
+                }
+                table.push(Slot {
+                    target: ti,
+                    word: w,
+                    parts: start..parts.len(),
+                    dt_s: f64::from(w - 1) / wps as f64,
+                });
+            }
+        }
+    }
+    (slots, parts)
+}
+
 /// Finds a lock: a sync word at `pos` and the next subframe's sync one subframe later.
-fn find_sync(
-    r: &WordReader<'_>,
+fn find_sync<R: Read + Seek>(
+    w: &mut ByteWindow<R>,
+    format: WordFormat,
     layout: &Layout,
     from: usize,
     sub_bits: usize,
-) -> Option<(usize, usize)> {
-    find_sync_before(r, layout, from, sub_bits, usize::MAX)
+) -> std::io::Result<Option<(usize, usize)>> {
+    find_sync_before(w, format, layout, from, sub_bits, usize::MAX)
 }
 
 /// [`find_sync`] considering only lock positions below `limit` (bits).
-fn find_sync_before(
-    r: &WordReader<'_>,
+fn find_sync_before<R: Read + Seek>(
+    w: &mut ByteWindow<R>,
+    format: WordFormat,
     layout: &Layout,
     from: usize,
     sub_bits: usize,
     limit: usize,
-) -> Option<(usize, usize)> {
-    let step = r.format.search_step_bits();
-    let total = r.total_bits();
+) -> std::io::Result<Option<(usize, usize)>> {
+    let step = format.search_step_bits();
+    let total = total_bits(w);
     let last_start = limit.min(total);
     let mut pos = from.div_ceil(step) * step;
     while pos + 12 <= total && pos < last_start {
-        if let Some(w) = r.word(pos)
-            && let Some(k) = layout.layout.sync_words.iter().position(|&s| s == w)
-        {
-            match r.word(pos + sub_bits) {
-                Some(next) if next == layout.sync(k + 1) => return Some((pos, k)),
-                // the last subframe of the file: one sync word is all there is
-                None if pos + sub_bits <= total => return Some((pos, k)),
-                _ => {}
+        // a block of positions, with the next subframe's sync word after it
+        let block_end = pos.saturating_add(SCAN_BITS).min(last_start);
+        let start_byte = pos / 8;
+        let end_byte = (block_end + sub_bits + 24) / 8 + 1;
+        let r = WordReader {
+            bytes: w.get(start_byte as u64, end_byte as u64)?,
+            format,
+        };
+        let base = start_byte * 8;
+        while pos + 12 <= total && pos < block_end {
+            let lp = pos - base;
+            if let Some(word) = r.word(lp)
+                && let Some(k) = layout.layout.sync_words.iter().position(|&s| s == word)
+            {
+                match r.word(lp + sub_bits) {
+                    Some(next) if next == layout.sync(k + 1) => return Ok(Some((pos, k))),
+                    // the last subframe of the file: one sync word is all there is
+                    None if pos + sub_bits <= total => return Ok(Some((pos, k))),
+                    _ => {}
+                }
             }
+            pos += step;
         }
-        pos += step;
     }
-    None
+    Ok(None)
 }
 
-/// Reads raw frames held in memory.
+fn total_bits<R>(w: &ByteWindow<R>) -> usize {
+    usize::try_from(w.len())
+        .unwrap_or(usize::MAX / 8)
+        .saturating_mul(8)
+}
+
+/// Reads raw frames held in memory (the file is named `path` in messages).
 pub fn import_bytes(
     bytes: &[u8],
     path: &Path,
     map: &RecorderMap,
     layout: &Layout,
 ) -> Result<(Recording, FrameStats), ImportError> {
+    import_reader(std::io::Cursor::new(bytes), path, map, layout)
+}
+
+/// Reads raw frames from a seekable source, a block at a time: memory is the
+/// read buffer (about [`BLOCK_BYTES`]) and the mapped samples, not the file.
+pub fn import_reader<R: Read + Seek>(
+    source: R,
+    path: &Path,
+    map: &RecorderMap,
+    layout: &Layout,
+) -> Result<(Recording, FrameStats), ImportError> {
+    let io = |e| ImportError::io(path, e);
+    let mut win = ByteWindow::new(source, BLOCK_BYTES, KEEP_BEHIND_BYTES).map_err(io)?;
     let compiled = layout.compile()?;
     let resolved: Vec<ResolvedChannel> = map.resolve()?;
     let mut channels: Vec<Channel> = resolved.iter().map(ResolvedChannel::new_channel).collect();
@@ -735,56 +863,28 @@ pub fn import_bytes(
         None => {
             // a lock within the first 8 subframes (a wrong format never locks;
             // searching all of a large file bit by bit would take seconds)
-            let mut limit = 8 * wps * 16;
-            let mut a = find_sync_before(
-                &WordReader {
-                    bytes,
-                    format: WordFormat::Aligned16,
-                },
-                layout,
-                0,
-                wps * 16,
-                limit,
-            );
-            let mut p = find_sync_before(
-                &WordReader {
-                    bytes,
-                    format: WordFormat::Packed12,
-                },
-                layout,
-                0,
-                wps * 12,
-                limit,
-            );
-            if a.is_none() && p.is_none() {
-                // long leading junk: search the whole file
-                limit = usize::MAX;
-                a = find_sync_before(
-                    &WordReader {
-                        bytes,
-                        format: WordFormat::Aligned16,
-                    },
-                    layout,
-                    0,
-                    wps * 16,
-                    limit,
-                );
-                p = find_sync_before(
-                    &WordReader {
-                        bytes,
-                        format: WordFormat::Packed12,
-                    },
-                    layout,
-                    0,
-                    wps * 12,
-                    limit,
-                );
+            let mut found = None;
+            for limit in [8 * wps * 16, usize::MAX] {
+                // then, for long leading junk, the whole file
+                let a =
+                    find_sync_before(&mut win, WordFormat::Aligned16, layout, 0, wps * 16, limit)
+                        .map_err(io)?;
+                let p =
+                    find_sync_before(&mut win, WordFormat::Packed12, layout, 0, wps * 12, limit)
+                        .map_err(io)?;
+                found = match (a, p) {
+                    (Some((pa, _)), Some((pp, _))) if pp < pa => Some(WordFormat::Packed12),
+                    (Some(_), _) => Some(WordFormat::Aligned16),
+                    (None, Some(_)) => Some(WordFormat::Packed12),
+                    (None, None) => None,
+                };
+                if found.is_some() {
+                    break;
+                }
             }
-            match (a, p) {
-                (Some((pa, _)), Some((pp, _))) if pp < pa => WordFormat::Packed12,
-                (Some(_), _) => WordFormat::Aligned16,
-                (None, Some(_)) => WordFormat::Packed12,
-                (None, None) => {
+            match found {
+                Some(f) => f,
+                None => {
                     return Err(ImportError::format(
                         path,
                         Position::Byte { offset: 0 },
@@ -804,15 +904,14 @@ pub fn import_bytes(
             }
         }
     };
-    let r = WordReader { bytes, format };
     let stride = format.stride_bits();
     let sub_bits = wps * stride;
-    let total = r.total_bits();
+    let total = total_bits(&win);
     let mut warnings = Warnings::new(path);
     let mut stats = FrameStats::default();
     let start_time = opts.map(|o| o.start_time_s).unwrap_or(0.0);
 
-    let Some((first, k0)) = find_sync(&r, layout, 0, sub_bits) else {
+    let Some((first, k0)) = find_sync(&mut win, format, layout, 0, sub_bits).map_err(io)? else {
         return Err(ImportError::format(
             path,
             Position::Byte { offset: 0 },
@@ -826,6 +925,28 @@ pub fn import_bytes(
             format!("{} bytes before the first sync word skipped", first / 8),
         );
     }
+    let (slots, slot_parts) = slot_tables(&targets, &compiled, wps);
+    // room for every sample the rest of the file can hold (the mapped
+    // channels' size, not the file's)
+    let subframes_left = (total - first) / sub_bits + 1;
+    let mut expected = vec![0usize; channels.len()];
+    for table in &slots {
+        for s in table {
+            let tg = &targets[s.target];
+            let per_cycle = match (
+                layout.parameters[tg.param].superframe_frame,
+                &layout.superframe,
+            ) {
+                (Some(_), Some(sf)) => sf.cycle.max(1) as usize,
+                _ => 1,
+            };
+            expected[tg.channel] += subframes_left / 4 / per_cycle + 1;
+        }
+    }
+    for (c, n) in channels.iter_mut().zip(expected) {
+        c.times.reserve(n);
+        c.values.reserve(n);
+    }
     // subframe index (from the start of the first frame) of a stream position
     let mut origin = first as f64 - (k0 * sub_bits) as f64;
     let index_of = |pos: usize, origin: f64| -> u64 {
@@ -838,6 +959,7 @@ pub fn import_bytes(
         byte_offset: (pos / 8) as u64,
     };
 
+    let mut words = vec![0u16; wps];
     let mut pos = first;
     let mut last_good: Option<usize> = None;
     let mut frame_counter: Option<(u64, u64)> = None; // (frame index, counter value)
@@ -846,9 +968,18 @@ pub fn import_bytes(
         let idx = index_of(pos, origin);
         let k = (idx % 4) as usize;
         let expected = layout.sync(k);
-        let here = r.word(pos);
+        // this subframe and the next one's sync word
+        let start_byte = pos / 8;
+        let r = WordReader {
+            bytes: win
+                .get(start_byte as u64, ((pos + sub_bits + 24) / 8 + 1) as u64)
+                .map_err(io)?,
+            format,
+        };
+        let lp = pos - start_byte * 8;
+        let here = r.word(lp);
         if here != Some(expected) {
-            let next_ok = r.word(pos + sub_bits) == Some(layout.sync(k + 1));
+            let next_ok = r.word(lp + sub_bits) == Some(layout.sync(k + 1));
             if next_ok {
                 stats.subframes_damaged += 1;
                 warnings.push(
@@ -866,7 +997,7 @@ pub fn import_bytes(
             // search from half a subframe back: a bit slip or dropped bytes
             // move the next sync word earlier than expected
             let from = (pos.saturating_sub(sub_bits / 2)).max(last_good.map_or(0, |g| g + 1));
-            match find_sync(&r, layout, from, sub_bits) {
+            match find_sync(&mut win, format, layout, from, sub_bits).map_err(io)? {
                 Some((p2, k2)) => {
                     // the subframe index nearest the stream position that has
                     // the identity of the sync word found
@@ -909,12 +1040,14 @@ pub fn import_bytes(
         }
         stats.subframes_read += 1;
         last_good = Some(pos);
+        // the whole subframe is in the file (pos + sub_bits <= total)
+        r.words_into(lp, &mut words);
         let frame = idx / 4;
         // superframe counter
         if let Some(sf) = &layout.superframe
             && usize::from(sf.subframe - 1) == k
         {
-            let w = r.word(pos + (sf.word as usize - 1) * stride).unwrap_or(0);
+            let w = words.get(sf.word as usize - 1).copied().unwrap_or(0);
             let c = field(w, sf.bits[0], sf.bits[1]);
             if let Some((f_prev, c_prev)) = frame_counter {
                 let expect = (c_prev + (frame - f_prev)) % u64::from(sf.cycle);
@@ -934,11 +1067,8 @@ pub fn import_bytes(
                 .map(|sf| (c_prev + frame.saturating_sub(f_prev)) % u64::from(sf.cycle));
         }
         let t_sub = start_time + idx as f64;
-        for tg in &targets {
-            let cp = &compiled[tg.compiled];
-            if !cp.subframes.contains(&((k + 1) as u8)) {
-                continue;
-            }
+        for slot in &slots[k] {
+            let tg = &targets[slot.target];
             let p = &layout.parameters[tg.param];
             if let Some(n) = p.superframe_frame {
                 match current_counter {
@@ -946,48 +1076,38 @@ pub fn import_bytes(
                     _ => continue,
                 }
             }
-            let rc = &resolved[tg.channel];
-            for &w in &cp.words {
-                let mut bits = 0u64;
-                let mut ok = true;
-                for &(off, lo, hi) in &cp.parts {
-                    let ww = (i64::from(w) + off - 1) as usize;
-                    match r.word(pos + ww * stride) {
-                        Some(word) => bits = (bits << (hi - lo + 1)) | field(word, lo, hi),
-                        None => ok = false,
-                    }
-                }
-                if !ok {
-                    continue;
-                }
-                let t = t_sub + f64::from(w - 1) / wps as f64;
-                let Some(count) = p.raw_count(bits, cp.total_bits) else {
-                    warnings.push(
-                        frame_pos(idx, pos + (w as usize - 1) * stride, Some(w)),
-                        format!(
-                            "parameter '{}': 0x{bits:X} is not BCD; sample dropped",
-                            p.name
-                        ),
-                    );
-                    continue;
-                };
-                let eng = p.calibrate(count);
-                if let Some([lo, hi]) = p.range
-                    && !(lo..=hi).contains(&eng)
-                {
-                    warnings.push(
-                        frame_pos(idx, pos + (w as usize - 1) * stride, Some(w)),
-                        format!(
-                            "parameter '{}' = {eng} {}, outside its range {lo}..{hi}; sample dropped",
-                            p.name, p.unit
-                        ),
-                    );
-                    continue;
-                }
-                let c = &mut channels[tg.channel];
-                c.times.push(t);
-                c.values.push(rc.to_si(eng));
+            let mut bits = 0u64;
+            for sp in &slot_parts[slot.parts.clone()] {
+                let word = words.get(sp.word0).copied().unwrap_or(0);
+                bits = (bits << sp.width) | ((u64::from(word) >> sp.shift) & ((1 << sp.width) - 1));
             }
+            let w = slot.word;
+            let Some(count) = p.raw_count(bits, compiled[tg.compiled].total_bits) else {
+                warnings.push(
+                    frame_pos(idx, pos + (w as usize - 1) * stride, Some(w)),
+                    format!(
+                        "parameter '{}': 0x{bits:X} is not BCD; sample dropped",
+                        p.name
+                    ),
+                );
+                continue;
+            };
+            let eng = p.calibrate(count);
+            if let Some([lo, hi]) = p.range
+                && !(lo..=hi).contains(&eng)
+            {
+                warnings.push(
+                    frame_pos(idx, pos + (w as usize - 1) * stride, Some(w)),
+                    format!(
+                        "parameter '{}' = {eng} {}, outside its range {lo}..{hi}; sample dropped",
+                        p.name, p.unit
+                    ),
+                );
+                continue;
+            }
+            let c = &mut channels[tg.channel];
+            c.times.push(t_sub + slot.dt_s);
+            c.values.push(resolved[tg.channel].to_si(eng));
         }
         pos += sub_bits;
     }
@@ -1014,7 +1134,10 @@ pub fn import_bytes(
     }
     for c in &mut channels {
         c.sort_by_time();
+        c.times.shrink_to_fit();
+        c.values.shrink_to_fit();
     }
+    stats.peak_buffer_bytes = win.peak_bytes() as u64;
     Ok((
         Recording {
             source: path.to_path_buf(),

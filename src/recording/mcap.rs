@@ -14,16 +14,21 @@
 //! stamp (`[mcap] time`), in seconds minus `time_offset_s`. Missing values
 //! (`null` in JSON, NaN in CDR) become "no computed data" samples.
 //!
-//! The file is read into memory whole (memory is the file size, not the
-//! decoded data: samples keep only the mapped channels).
+//! The file is streamed through a [`ByteWindow`]: a record (a chunk) at a
+//! time, by seeking to the indexed chunks or walking forward, with each
+//! chunk decompressed into one reused buffer. Memory is a read block, the
+//! largest chunk (compressed and decompressed) and the mapped samples —
+//! not the file size (issue 4, "Speed").
 
 use super::cdr::{self, Value};
 use super::channel_map::{McapOptions, McapTime, ResolvedChannel};
 use super::json_fields::{JsonField, JsonMessage, JsonWant};
 use super::ros2msg::{MsgSchema, Step};
+use super::window::ByteWindow;
 use super::{Channel, Format, ImportError, Importer, Position, RecorderMap, Recording, Warnings};
 use ::mcap::records::Record;
 use std::collections::HashMap;
+use std::io::{Read, Seek};
 use std::path::Path;
 
 /// The MCAP magic bytes that open (and close) every file.
@@ -40,8 +45,8 @@ impl Importer for McapImporter {
         head.starts_with(MAGIC)
     }
     fn import(&self, path: &Path, map: &RecorderMap) -> Result<Recording, ImportError> {
-        let buf = std::fs::read(path).map_err(|e| ImportError::io(path, e))?;
-        import_bytes(&buf, path, map)
+        let file = std::fs::File::open(path).map_err(|e| ImportError::io(path, e))?;
+        import_reader(file, path, map)
     }
 }
 
@@ -88,6 +93,10 @@ struct State {
     /// Per channel: messages that lacked the field (e.g. a short dynamic
     /// array), and the first such message's position.
     missing: HashMap<usize, (u64, Position)>,
+    /// The decompressed chunk (reused from chunk to chunk).
+    scratch: Vec<u8>,
+    /// zstd's context (reused).
+    zstd: Option<zstd::bulk::Decompressor<'static>>,
 }
 
 fn json_path(field: &str) -> Vec<String> {
@@ -477,17 +486,64 @@ impl State {
         // decompressed here, not by mcap's chunk reader, so that a damaged
         // record length inside cannot make it allocate without bound
         let expected = usize::try_from(header.uncompressed_size).unwrap_or(usize::MAX);
-        let records = partial_decompress(&header.compression, data, expected);
-        if records.len() < expected {
-            self.warnings.push(
-                Position::Byte { offset },
-                format!(
-                    "chunk damaged: {} of its {expected} bytes decompress; the records in them are kept",
-                    records.len()
-                ),
-            );
+        if header.compression.is_empty() {
+            self.records_in(data, offset);
+            return;
+        }
+        let mut records = std::mem::take(&mut self.scratch);
+        if !self.decompress_whole(&header.compression, data, expected, &mut records) {
+            // damaged: keep what decompresses
+            records = partial_decompress(&header.compression, data, expected);
+            if records.len() < expected {
+                self.warnings.push(
+                    Position::Byte { offset },
+                    format!(
+                        "chunk damaged: {} of its {expected} bytes decompress; the records in them are kept",
+                        records.len()
+                    ),
+                );
+            }
         }
         self.records_in(&records, offset);
+        self.scratch = records;
+    }
+
+    /// Decompresses a whole chunk of `expected` bytes into `out` (reused);
+    /// false when it does not decompress to exactly that size.
+    fn decompress_whole(
+        &mut self,
+        compression: &str,
+        data: &[u8],
+        expected: usize,
+        out: &mut Vec<u8>,
+    ) -> bool {
+        out.clear();
+        if out.try_reserve(expected).is_err() {
+            return false;
+        }
+        match compression {
+            "zstd" => {
+                if self.zstd.is_none() {
+                    self.zstd = zstd::bulk::Decompressor::new().ok();
+                }
+                let Some(z) = self.zstd.as_mut() else {
+                    return false;
+                };
+                matches!(z.decompress_to_buffer(data, out), Ok(n) if n == expected)
+            }
+            "lz4" => {
+                use std::io::Read;
+                let Ok(d) = lz4::Decoder::new(data) else {
+                    return false;
+                };
+                // one byte more than expected tells a longer stream
+                let limit = u64::try_from(expected)
+                    .unwrap_or(u64::MAX)
+                    .saturating_add(1);
+                matches!(d.take(limit).read_to_end(out), Ok(n) if n == expected)
+            }
+            _ => false,
+        }
     }
 
     /// Reads the records of a decompressed chunk (messages located at the chunk's offset).
@@ -505,6 +561,13 @@ impl State {
                 }
             };
             pos = range.end;
+            if let Some((chan, log_time, publish_time, data)) =
+                message_fields(op, &records[range.clone()])
+            {
+                // the common record, read here without building a Record
+                self.message(chan, log_time, publish_time, data, offset);
+                continue;
+            }
             match parse(op, &records[range]) {
                 Ok(Some(rec)) => {
                     self.record(rec, offset, true);
@@ -589,6 +652,26 @@ fn lengths_ok(op: u8, body: &[u8]) -> bool {
     ok.is_some()
 }
 
+/// A message record's channel id, log time, publish time and data (the
+/// fields `mcap` would parse: u16, u32 sequence, u64, u64, the rest).
+fn message_fields(op: u8, body: &[u8]) -> Option<(u16, u64, u64, &[u8])> {
+    if op != OP_MESSAGE {
+        return None;
+    }
+    let head = body.get(..22)?;
+    let u64_at = |i: usize| {
+        let mut a = [0u8; 8];
+        a.copy_from_slice(&head[i..i + 8]);
+        u64::from_le_bytes(a)
+    };
+    Some((
+        u16::from_le_bytes([head[0], head[1]]),
+        u64_at(6),
+        u64_at(14),
+        &body[22..],
+    ))
+}
+
 /// Parses the records the importer uses; `Ok(None)` for every other kind
 /// (skipped unparsed), `Err` for a damaged one.
 fn parse(op: u8, body: &[u8]) -> Result<Option<Record<'_>>, String> {
@@ -623,33 +706,50 @@ type SummaryParts = (
 );
 
 /// Reads the summary section through the footer: schemas, channels and
-/// chunk indexes. `Ok(None)` when the file has no summary.
-fn read_summary(buf: &[u8]) -> Result<Option<SummaryParts>, String> {
+/// chunk indexes. `Ok(None)` when the file has no summary; `Err` (the outer
+/// one) only for a read error.
+fn read_summary<R: Read + Seek>(
+    win: &mut ByteWindow<R>,
+) -> std::io::Result<Result<Option<SummaryParts>, String>> {
     let footer_len = 1 + 8 + 20;
-    if buf.len() < MAGIC.len() * 2 + footer_len || !buf.ends_with(MAGIC) {
-        return Err("the file does not end with a footer and the MCAP magic".into());
+    let len = win.len();
+    let no_footer = "the file does not end with a footer and the MCAP magic";
+    if len < (MAGIC.len() * 2 + footer_len) as u64 {
+        return Ok(Err(no_footer.into()));
     }
-    let at = buf.len() - MAGIC.len() - footer_len;
-    let (op, body) = record_at(buf, at)?;
-    if op != OP_FOOTER || body.len() != 20 {
-        return Err(format!("expected the footer record at byte {at}"));
+    let at = len - (MAGIC.len() + footer_len) as u64;
+    let tail = win.get(at, len)?;
+    if !tail.ends_with(MAGIC) {
+        return Ok(Err(no_footer.into()));
     }
+    let footer = match record_at(tail, 0) {
+        Ok((OP_FOOTER, body)) if body.len() == 20 => &tail[body],
+        Ok(_) => return Ok(Err(format!("expected the footer record at byte {at}"))),
+        Err(e) => return Ok(Err(e)),
+    };
     let mut c = Cursor {
-        buf: &buf[body],
+        buf: footer,
         pos: 0,
     };
     let start = c.u64().unwrap_or(0);
     if start == 0 {
-        return Ok(None);
+        return Ok(Ok(None));
     }
-    let start = usize::try_from(start)
-        .ok()
-        .filter(|&s| s >= MAGIC.len() && s <= at)
-        .ok_or_else(|| format!("the footer's summary start {start} is outside the file"))?;
+    if start < MAGIC.len() as u64 || start > at {
+        return Ok(Err(format!(
+            "the footer's summary start {start} is outside the file"
+        )));
+    }
+    // the summary section (its size grows with the chunk count, not the data)
+    let buf = win.get(start, len)?;
+    let end = usize::try_from(at - start).unwrap_or(usize::MAX);
     let (mut schemas, mut channels, mut chunks) = (Vec::new(), Vec::new(), Vec::new());
-    let mut pos = start;
-    while pos < at {
-        let (op, range) = record_at(buf, pos)?;
+    let mut pos = 0usize;
+    while pos < end {
+        let (op, range) = match record_at(buf, pos) {
+            Ok(r) => r,
+            Err(e) => return Ok(Err(e)),
+        };
         pos = range.end;
         match parse(op, &buf[range]) {
             Ok(Some(Record::Schema { header, data })) => schemas.push((
@@ -663,10 +763,15 @@ fn read_summary(buf: &[u8]) -> Result<Option<SummaryParts>, String> {
             Ok(Some(Record::Channel(ch))) => channels.push(ch),
             Ok(Some(Record::ChunkIndex(ci))) => chunks.push(ci),
             Ok(_) => {}
-            Err(e) => return Err(format!("summary record at byte {pos}: {e}")),
+            Err(e) => {
+                return Ok(Err(format!(
+                    "summary record at byte {}: {e}",
+                    start + pos as u64
+                )));
+            }
         }
     }
-    Ok(Some((schemas, channels, chunks)))
+    Ok(Ok(Some((schemas, channels, chunks))))
 }
 
 /// Largest uncompressed/compressed ratio believed in a chunk header (zstd's
@@ -792,9 +897,76 @@ fn record_at(buf: &[u8], offset: usize) -> Result<(u8, std::ops::Range<usize>), 
     Ok((op, start..start + len as usize))
 }
 
+/// Where a top-level record at `offset` of the file lies: (opcode, body
+/// start, body end), or why it cannot be read (the messages of [`record_at`]).
+fn record_header<R: Read + Seek>(
+    win: &mut ByteWindow<R>,
+    offset: u64,
+) -> std::io::Result<Result<(u8, u64, u64), String>> {
+    let len = win.len();
+    let head = win.get(offset, offset.saturating_add(9))?;
+    if head.len() < 9 {
+        return Ok(Err(format!(
+            "expected a record header (opcode + 8-byte length), found {} bytes: the file is truncated",
+            head.len()
+        )));
+    }
+    let op = head[0];
+    let mut len_bytes = [0u8; 8];
+    len_bytes.copy_from_slice(&head[1..9]);
+    let body_len = u64::from_le_bytes(len_bytes);
+    let start = offset + 9;
+    if body_len > len - start {
+        return Ok(Err(format!(
+            "record (opcode 0x{op:02x}) of {body_len} bytes, but only {} bytes are left: the file is truncated",
+            len - start
+        )));
+    }
+    Ok(Ok((op, start, start + body_len)))
+}
+
+/// Whether the importer reads records of this opcode (others are skipped unread).
+fn used(op: u8) -> bool {
+    [
+        OP_SCHEMA,
+        OP_CHANNEL,
+        OP_MESSAGE,
+        OP_CHUNK,
+        OP_CHUNK_INDEX,
+        OP_FOOTER,
+        OP_DATA_END,
+    ]
+    .contains(&op)
+}
+
+/// Bytes read at a time; the read buffer holds about this much, or one
+/// record (a chunk) when it is larger.
+const BLOCK_BYTES: usize = 1 << 20;
+/// At most this much of a cut-short chunk is read to recover its records.
+const SALVAGE_BYTES: u64 = 64 << 20;
+
 /// Reads an MCAP file held in memory (the file is named `path` in messages).
 pub fn import_bytes(buf: &[u8], path: &Path, map: &RecorderMap) -> Result<Recording, ImportError> {
-    if !buf.starts_with(MAGIC) {
+    import_reader(std::io::Cursor::new(buf), path, map)
+}
+
+/// Reads an MCAP file from a seekable source a record at a time: memory is
+/// the read buffer (a block, or the largest chunk), one decompressed chunk
+/// and the mapped samples, not the file size. With a summary, only the
+/// chunks that hold a mapped channel are read (by their index); without one
+/// the records are walked from the start.
+pub fn import_reader<R: Read + Seek>(
+    source: R,
+    path: &Path,
+    map: &RecorderMap,
+) -> Result<Recording, ImportError> {
+    let io = |e| ImportError::io(path, e);
+    let mut win = ByteWindow::new(source, BLOCK_BYTES, 0).map_err(io)?;
+    if !win
+        .get(0, MAGIC.len() as u64)
+        .map_err(io)?
+        .starts_with(MAGIC)
+    {
         return Err(ImportError::Incompatible {
             file: path.to_path_buf(),
             format: Format::Mcap,
@@ -823,10 +995,12 @@ pub fn import_bytes(buf: &[u8], path: &Path, map: &RecorderMap) -> Result<Record
         warnings: Warnings::new(path),
         messages: 0,
         missing: HashMap::new(),
+        scratch: Vec::new(),
+        zstd: None,
     };
 
     // indexed read when there is a summary with chunk indexes
-    let summary = match read_summary(buf) {
+    let summary = match read_summary(&mut win).map_err(io)? {
         Ok(s) => s,
         Err(e) => {
             st.warnings.push(
@@ -871,10 +1045,11 @@ pub fn import_bytes(buf: &[u8], path: &Path, map: &RecorderMap) -> Result<Record
                 continue;
             }
             let offset = ci.chunk_start_offset;
-            let parsed = usize::try_from(offset)
-                .map_err(|e| e.to_string())
-                .and_then(|o| record_at(buf, o))
-                .and_then(|(op, body)| parse(op, &buf[body]));
+            let parsed = match record_header(&mut win, offset).map_err(io)? {
+                Ok((op, start, end)) => Ok((op, win.get(start, end).map_err(io)?)),
+                Err(e) => Err(e),
+            }
+            .and_then(|(op, body)| parse(op, body));
             match parsed {
                 Ok(Some(Record::Chunk { header, data })) => st.chunk(header, &data, offset),
                 Ok(_) => st.warnings.push(
@@ -889,58 +1064,57 @@ pub fn import_bytes(buf: &[u8], path: &Path, map: &RecorderMap) -> Result<Record
         }
     }
     if !indexed {
-        let mut offset = MAGIC.len();
+        let len = win.len();
+        let mut offset = MAGIC.len() as u64;
         // the header record must come first; after that, any record
         loop {
-            if offset == buf.len() {
+            if offset == len {
                 st.warnings.push(
-                    Position::Byte {
-                        offset: offset as u64,
-                    },
+                    Position::Byte { offset },
                     "the file ends without a footer (truncated); messages up to here were read",
                 );
                 break;
             }
-            let (op, body) = match record_at(buf, offset) {
+            let (op, start, end) = match record_header(&mut win, offset).map_err(io)? {
                 Ok(r) => r,
-                Err(e) if buf.get(offset) == Some(&OP_CHUNK) => {
+                Err(e) if win.get(offset, offset + 1).map_err(io)? == [OP_CHUNK] => {
                     // a chunk cut short: decompress what is there and keep its whole records
-                    let n =
-                        st.salvage_chunk(&buf[offset + 9.min(buf.len() - offset)..], offset as u64);
+                    // (at most SALVAGE_BYTES of it: a damaged length in a
+                    // large file must not pull the rest of it into memory)
+                    let from = (offset + 9).min(len);
+                    let rest = win
+                        .get(from, from.saturating_add(SALVAGE_BYTES))
+                        .map_err(io)?;
+                    let n = st.salvage_chunk(rest, offset);
                     st.warnings.push(
-                        Position::Byte {
-                            offset: offset as u64,
-                        },
+                        Position::Byte { offset },
                         format!("{e}; {n} messages recovered from the start of this chunk"),
                     );
                     break;
                 }
                 Err(e) => {
                     st.warnings.push(
-                        Position::Byte {
-                            offset: offset as u64,
-                        },
+                        Position::Byte { offset },
                         format!("{e}; messages before this point were read"),
                     );
                     break;
                 }
             };
-            let next = body.end;
-            match parse(op, &buf[body]) {
-                Ok(Some(rec)) => {
-                    if !st.record(rec, offset as u64, false) {
-                        break;
+            if used(op) {
+                match parse(op, win.get(start, end).map_err(io)?) {
+                    Ok(Some(rec)) => {
+                        if !st.record(rec, offset, false) {
+                            break;
+                        }
                     }
+                    Ok(None) => {}
+                    Err(e) => st.warnings.push(
+                        Position::Byte { offset },
+                        format!("damaged record (opcode 0x{op:02x}): {e}; skipped"),
+                    ),
                 }
-                Ok(None) => {}
-                Err(e) => st.warnings.push(
-                    Position::Byte {
-                        offset: offset as u64,
-                    },
-                    format!("damaged record (opcode 0x{op:02x}): {e}; skipped"),
-                ),
             }
-            offset = next;
+            offset = end;
         }
     }
     let mut missing: Vec<(usize, (u64, Position))> = st.missing.drain().collect();

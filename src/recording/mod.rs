@@ -30,6 +30,7 @@ pub mod mcap;
 pub mod recording;
 pub mod ros2msg;
 pub mod sensors;
+pub mod window;
 
 pub use channel_map::{RecorderMap, ResolvedChannel};
 pub use recording::{

@@ -479,6 +479,8 @@ impl Parameter {
     pub fn calibrate(&self, count: f64) -> f64 {
         match &self.calibration {
             None => count,
+            // the fold below for two coefficients, written out (same arithmetic)
+            Some(Calibration::Polynomial(c)) if c.len() == 2 => c[1] * count + c[0],
             Some(Calibration::Polynomial(c)) => c.iter().rev().fold(0.0, |acc, &k| acc * count + k),
             Some(Calibration::Table(t)) => {
                 let i = t.partition_point(|r| r[0] <= count);

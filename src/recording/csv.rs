@@ -147,36 +147,54 @@ const POW10: [f64; 23] = [
 /// value. Anything else (exponents, long mantissas, inf, nan) goes to
 /// `str::parse`.
 pub fn parse_f64(s: &str) -> Option<f64> {
-    let b = s.as_bytes();
+    fast_decimal(s.as_bytes()).or_else(|| s.parse().ok())
+}
+
+/// The fast path of [`parse_f64`] on the cell's bytes: `Some` for a plain
+/// decimal it handles exactly, `None` for anything else (then `str::parse`
+/// decides, after the UTF-8 check).
+fn fast_decimal(b: &[u8]) -> Option<f64> {
     let (neg, digits) = match b.first() {
         Some(b'-') => (true, &b[1..]),
         Some(b'+') => (false, &b[1..]),
         _ => (false, b),
     };
     let mut m: u64 = 0;
-    let mut n_digits = 0usize;
-    let mut decimals: Option<usize> = None;
-    for &c in digits {
-        match c {
-            b'0'..=b'9' => {
-                if n_digits >= 19 {
-                    return s.parse().ok();
-                }
-                m = m * 10 + u64::from(c - b'0');
-                n_digits += 1;
-                if let Some(d) = decimals.as_mut() {
-                    *d += 1;
-                }
+    let mut i = 0;
+    // integer digits, then the fraction's
+    while let Some(&c) = digits.get(i) {
+        let d = c.wrapping_sub(b'0');
+        if d > 9 {
+            break;
+        }
+        m = m.wrapping_mul(10).wrapping_add(u64::from(d));
+        i += 1;
+    }
+    let int_digits = i;
+    let mut decimals = 0;
+    if digits.get(i) == Some(&b'.') {
+        i += 1;
+        while let Some(&c) = digits.get(i) {
+            let d = c.wrapping_sub(b'0');
+            if d > 9 {
+                break;
             }
-            b'.' if decimals.is_none() => decimals = Some(0),
-            _ => return s.parse().ok(),
+            m = m.wrapping_mul(10).wrapping_add(u64::from(d));
+            i += 1;
+            decimals += 1;
         }
     }
-    let k = decimals.unwrap_or(0);
-    if n_digits == 0 || m > (1u64 << 53) || k >= POW10.len() {
-        return s.parse().ok();
+    let n_digits = int_digits + decimals;
+    // 19 digits cannot overflow a u64; exactness needs m <= 2^53
+    if i != digits.len()
+        || n_digits == 0
+        || n_digits > 19
+        || m > (1u64 << 53)
+        || decimals >= POW10.len()
+    {
+        return None;
     }
-    let v = m as f64 / POW10[k];
+    let v = m as f64 / POW10[decimals];
     Some(if neg { -v } else { v })
 }
 
@@ -477,6 +495,21 @@ pub fn import_reader<R: Read>(
                 continue;
             }
             let rc = &resolved[k];
+            if opts.missing.iter().any(|m| m.as_bytes() == cell) {
+                let c = &mut channels[k];
+                c.times.push(t);
+                c.values.push(f64::NAN);
+                continue;
+            }
+            // the common cell: a plain decimal number
+            if !rc.is_discrete()
+                && let Some(v) = fast_decimal(cell)
+            {
+                let c = &mut channels[k];
+                c.times.push(t);
+                c.values.push(rc.to_si(v));
+                continue;
+            }
             let text = match std::str::from_utf8(cell) {
                 Ok(s) => s,
                 Err(_) => {
@@ -491,12 +524,6 @@ pub fn import_reader<R: Read>(
                     continue;
                 }
             };
-            if opts.missing.iter().any(|m| m == text) {
-                let c = &mut channels[k];
-                c.times.push(t);
-                c.values.push(f64::NAN);
-                continue;
-            }
             let value = if rc.is_discrete() {
                 rc.state_si(text)
                     .or_else(|| parse_f64(text).map(|v| rc.to_si(v)))

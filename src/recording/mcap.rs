@@ -518,7 +518,7 @@ impl State {
         out: &mut Vec<u8>,
     ) -> bool {
         out.clear();
-        if out.try_reserve(expected).is_err() {
+        if out.try_reserve_exact(expected).is_err() {
             return false;
         }
         match compression {
@@ -960,6 +960,24 @@ pub fn import_reader<R: Read + Seek>(
     path: &Path,
     map: &RecorderMap,
 ) -> Result<Recording, ImportError> {
+    import_reader_stats(source, path, map).map(|(r, _)| r)
+}
+
+/// The buffers an MCAP read needed (bounded by the chunk size, not the file).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct McapStats {
+    /// Largest read buffer: a block, or the largest record read whole (a chunk).
+    pub peak_buffer_bytes: u64,
+    /// Largest decompressed chunk buffer.
+    pub peak_chunk_bytes: u64,
+}
+
+/// [`import_reader`], also saying how large its buffers grew.
+pub fn import_reader_stats<R: Read + Seek>(
+    source: R,
+    path: &Path,
+    map: &RecorderMap,
+) -> Result<(Recording, McapStats), ImportError> {
     let io = |e| ImportError::io(path, e);
     let mut win = ByteWindow::new(source, BLOCK_BYTES, 0).map_err(io)?;
     if !win
@@ -1143,10 +1161,17 @@ pub fn import_reader<R: Read + Seek>(
             ),
         );
     }
-    Ok(Recording {
-        source: path.to_path_buf(),
-        format: Format::Mcap,
-        channels: st.channels,
-        warnings: st.warnings.finish(),
-    })
+    let stats = McapStats {
+        peak_buffer_bytes: win.peak_bytes() as u64,
+        peak_chunk_bytes: st.scratch.capacity() as u64,
+    };
+    Ok((
+        Recording {
+            source: path.to_path_buf(),
+            format: Format::Mcap,
+            channels: st.channels,
+            warnings: st.warnings.finish(),
+        },
+        stats,
+    ))
 }

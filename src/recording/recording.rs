@@ -246,8 +246,8 @@ impl Channel {
         if dts.is_empty() {
             return None;
         }
-        dts.sort_by(f64::total_cmp);
-        Some(dts[dts.len() / 2])
+        let mid = dts.len() / 2;
+        Some(*dts.select_nth_unstable_by(mid, f64::total_cmp).1)
     }
 
     /// Nominal rate, Hz (1 / median spacing).
@@ -270,9 +270,14 @@ impl Channel {
     /// Gaps: spacing between valid samples larger than `factor` times the
     /// nominal period (1.5 is a good default: one missed sample is a gap).
     pub fn gaps(&self, factor: f64) -> Vec<Gap> {
-        let Some(period) = self.period_s() else {
-            return Vec::new();
-        };
+        match self.period_s() {
+            Some(period) => self.gaps_for_period(period, factor),
+            None => Vec::new(),
+        }
+    }
+
+    /// [`gaps`](Self::gaps) with the nominal period already known.
+    pub fn gaps_for_period(&self, period: f64, factor: f64) -> Vec<Gap> {
         let limit = period * factor;
         let mut gaps = Vec::new();
         let mut last_valid: Option<f64> = None;
@@ -531,16 +536,20 @@ impl Recording {
     pub fn summary(&self) -> Vec<ChannelSummary> {
         self.channels
             .iter()
-            .map(|c| ChannelSummary {
-                name: c.name.clone(),
-                source: c.source.clone(),
-                var: c.var,
-                unit: c.unit.symbol.to_string(),
-                rate_hz: c.rate_hz(),
-                samples: c.valid_samples(),
-                span_s: c.span(),
-                gaps: c.gaps(1.5).len(),
-                min_max: c.min_max().map(|(lo, hi)| (c.display(lo), c.display(hi))),
+            .map(|c| {
+                // the median spacing once: it is the costly part of a large channel
+                let period = c.period_s();
+                ChannelSummary {
+                    name: c.name.clone(),
+                    source: c.source.clone(),
+                    var: c.var,
+                    unit: c.unit.symbol.to_string(),
+                    rate_hz: period.map(|p| 1.0 / p),
+                    samples: c.valid_samples(),
+                    span_s: c.span(),
+                    gaps: period.map_or(0, |p| c.gaps_for_period(p, 1.5).len()),
+                    min_max: c.min_max().map(|(lo, hi)| (c.display(lo), c.display(hi))),
+                }
             })
             .collect()
     }

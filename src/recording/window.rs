@@ -7,7 +7,7 @@
 //! requested range (keeping a small margin for short backward looks, e.g. a
 //! sync search from half a subframe back) and seeks when asked for a range
 //! that is not near it (an indexed MCAP chunk). The buffer never holds more
-//! than a block, the margin and the largest single range asked for (a
+//! than a block + the margin + the largest single range asked for (a
 //! subframe pair, one MCAP record), whatever the file size; its peak is kept
 //! so tests can check that bound.
 
@@ -89,6 +89,8 @@ impl<R: Read + Seek> ByteWindow<R> {
             let want_end = end.max(have_end + self.block_bytes as u64).min(self.len);
             let want = usize::try_from(want_end - self.base).unwrap_or(usize::MAX);
             let mut filled = self.buf.len();
+            // exactly what is wanted: the buffer's size is the bound tested
+            self.buf.reserve_exact(want.saturating_sub(self.buf.len()));
             self.buf.resize(want, 0);
             while filled < want {
                 match self.src.read(&mut self.buf[filled..]) {

@@ -1,5 +1,6 @@
 //! Import speed by CPU time (robust on a shared machine, unlike wall time):
-//! `cargo test --test recording_speed -- --ignored --nocapture`. Prints MB/s
+//! `cargo test --test recording_speed -- --ignored --nocapture` (with
+//! `RECON_BENCH_DIR=<dir>`: the inputs the import bench kept there). Prints MB/s
 //! of input per CPU second (user + system, from /proc/self/stat) and wall.
 //! Not a pass/fail test: the targets are recorded in recorders/README.md.
 
@@ -40,6 +41,22 @@ fn measure(name: &str, path: &Path, map: &RecorderMap) {
 #[test]
 #[ignore = "speed measurement, prints numbers"]
 fn import_speed() {
+    // inputs kept by the import bench (`RECON_BENCH_DIR=<dir> cargo bench
+    // --bench import`): measure those instead of generating new ones
+    if let Some(dir) = std::env::var_os("RECON_BENCH_DIR").map(std::path::PathBuf::from) {
+        for (name, file, map) in [
+            ("csv", "big.csv", "l410-fdr.toml"),
+            ("arinc717 aligned16", "big.717", "l410-fdr-717.toml"),
+            ("mcap (json, zstd)", "big.mcap", "l410-fdr.toml"),
+        ] {
+            let p = dir.join(file);
+            if p.exists() {
+                let m = RecorderMap::load(&common::recorder(map)).unwrap();
+                measure(name, &p, &m);
+            }
+        }
+        return;
+    }
     let target: usize = std::env::var("RECON_BENCH_MB")
         .ok()
         .and_then(|s| s.parse().ok())

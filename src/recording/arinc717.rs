@@ -1136,8 +1136,6 @@ pub fn import_reader<R: Read + Seek>(
     }
     for c in &mut channels {
         c.sort_by_time();
-        c.times.shrink_to_fit();
-        c.values.shrink_to_fit();
     }
     stats.peak_buffer_bytes = win.peak_bytes() as u64;
     Ok((

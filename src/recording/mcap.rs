@@ -95,6 +95,8 @@ struct State {
     missing: HashMap<usize, (u64, Position)>,
     /// The decompressed chunk (reused from chunk to chunk).
     scratch: Vec<u8>,
+    /// A message's samples (channel, SI value) before they are stored (reused).
+    sample_buf: Vec<(usize, f64)>,
     /// zstd's context (reused).
     zstd: Option<zstd::bulk::Decompressor<'static>>,
 }
@@ -263,14 +265,15 @@ impl State {
             return;
         }
         self.messages += 1;
-        if ch.decoder.is_none() {
+        let ch = if ch.decoder.is_none() {
             let d = self.build_decoder(chan_id, offset);
-            if let Some(c) = self.chans.get_mut(&chan_id) {
-                c.decoder = Some(d);
-            }
-        }
-        let Some(ch) = self.chans.get(&chan_id) else {
-            return;
+            let Some(c) = self.chans.get_mut(&chan_id) else {
+                return;
+            };
+            c.decoder = Some(d);
+            &*c
+        } else {
+            ch
         };
         let at = || Position::Record {
             topic: Some(ch.topic.clone()),
@@ -281,7 +284,9 @@ impl State {
             McapTime::PublishTime => publish_time as f64 / 1e9,
             _ => log_time as f64 / 1e9,
         };
-        let mut samples: Vec<(usize, f64)> = Vec::new();
+        // (reused from message to message: no allocation per message)
+        let mut samples = std::mem::take(&mut self.sample_buf);
+        samples.clear();
         let mut absent: Vec<usize> = Vec::new();
         let mut time = base_time;
         let mut problems: Vec<String> = Vec::new();
@@ -395,11 +400,12 @@ impl State {
             _ => return,
         }
         let t = time - self.opts.time_offset_s;
-        for (k, si) in samples {
+        for &(k, si) in &samples {
             let c = &mut self.channels[k];
             c.times.push(t);
             c.values.push(si);
         }
+        self.sample_buf = samples;
         for k in absent {
             let first = at();
             self.missing.entry(k).or_insert((0, first)).0 += 1;
@@ -1014,6 +1020,7 @@ pub fn import_reader_stats<R: Read + Seek>(
         messages: 0,
         missing: HashMap::new(),
         scratch: Vec::new(),
+        sample_buf: Vec::new(),
         zstd: None,
     };
 

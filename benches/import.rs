@@ -75,9 +75,9 @@ fn big_mcap(dir: &Path) -> PathBuf {
         &m,
     )
     .expect("import");
-    // ~4 bytes of zstd output per sample: tile in time to the target size
+    // ~16 bytes of zstd output per sample (measured: 1223 MB for 75 M): tile in time to the target size
     let samples: usize = rec.channels.iter().map(|c| c.len()).sum();
-    let copies = (target_bytes() / (samples * 4)).max(1);
+    let copies = (target_bytes() / (samples * 16)).max(1);
     let mut big = Recording {
         channels: rec.channels.iter().map(|c| c.clone_meta()).collect(),
         ..rec.clone()

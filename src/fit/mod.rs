@@ -168,7 +168,10 @@ fn default_guess() -> String {
 pub struct TuneDef {
     /// delta_cl, delta_cd, delta_cm, delta_c_roll, delta_c_yaw, thrust_factor, alpha_bias (deg),
     /// altitude_bias (ft), nz_bias, nx_bias (g); initial-state corrections initial_alpha, initial_beta (deg),
-    /// initial_tas (kt), initial_p, initial_q, initial_r (deg/s).
+    /// initial_tas (kt), initial_altitude (ft), initial_theta, initial_phi, initial_psi (deg),
+    /// initial_p, initial_q, initial_r (deg/s); microburst_north, microburst_east,
+    /// microburst_radius, microburst_outflow_depth, microburst_boundary_layer (m),
+    /// microburst_peak_outflow (m/s) with `[fit.wind] microburst`.
     pub parameter: String,
     pub bounds: [f64; 2],
     #[serde(default)]
@@ -231,6 +234,13 @@ pub enum TuneParam {
     InitialAlpha,
     InitialBeta,
     InitialTas,
+    /// Corrections to the recorded altitude (ft) and attitude (deg) at the window
+    /// start: one noisy sample would otherwise offset the whole flight, and the
+    /// model terms (drag, thrust) would absorb it.
+    InitialAltitude,
+    InitialTheta,
+    InitialPhi,
+    InitialPsi,
     InitialP,
     InitialQ,
     InitialR,
@@ -284,6 +294,10 @@ impl TuneParam {
             "initial_alpha" => (TuneParam::InitialAlpha, std::f64::consts::PI / 180.0),
             "initial_beta" => (TuneParam::InitialBeta, std::f64::consts::PI / 180.0),
             "initial_tas" => (TuneParam::InitialTas, 0.514_444_444_444_444_5),
+            "initial_altitude" => (TuneParam::InitialAltitude, 0.3048),
+            "initial_theta" => (TuneParam::InitialTheta, std::f64::consts::PI / 180.0),
+            "initial_phi" => (TuneParam::InitialPhi, std::f64::consts::PI / 180.0),
+            "initial_psi" => (TuneParam::InitialPsi, std::f64::consts::PI / 180.0),
             "initial_p" => (TuneParam::InitialP, std::f64::consts::PI / 180.0),
             "initial_q" => (TuneParam::InitialQ, std::f64::consts::PI / 180.0),
             "initial_r" => (TuneParam::InitialR, std::f64::consts::PI / 180.0),
@@ -311,6 +325,10 @@ impl TuneParam {
             TuneParam::InitialAlpha => "initial_alpha",
             TuneParam::InitialBeta => "initial_beta",
             TuneParam::InitialTas => "initial_tas",
+            TuneParam::InitialAltitude => "initial_altitude",
+            TuneParam::InitialTheta => "initial_theta",
+            TuneParam::InitialPhi => "initial_phi",
+            TuneParam::InitialPsi => "initial_psi",
             TuneParam::InitialP => "initial_p",
             TuneParam::InitialQ => "initial_q",
             TuneParam::InitialR => "initial_r",
@@ -325,10 +343,13 @@ impl TuneParam {
     /// Display unit of the parameter and its SI scale.
     pub fn unit(self) -> (&'static str, f64) {
         match self {
-            TuneParam::AlphaBias | TuneParam::InitialAlpha | TuneParam::InitialBeta => {
-                ("deg", std::f64::consts::PI / 180.0)
-            }
-            TuneParam::AltitudeBias => ("ft", 0.3048),
+            TuneParam::AlphaBias
+            | TuneParam::InitialAlpha
+            | TuneParam::InitialBeta
+            | TuneParam::InitialTheta
+            | TuneParam::InitialPhi
+            | TuneParam::InitialPsi => ("deg", std::f64::consts::PI / 180.0),
+            TuneParam::AltitudeBias | TuneParam::InitialAltitude => ("ft", 0.3048),
             TuneParam::NzBias | TuneParam::NxBias => ("g", units::G0_M_S2),
             TuneParam::InitialTas => ("kt", 0.514_444_444_444_444_5),
             TuneParam::InitialP | TuneParam::InitialQ | TuneParam::InitialR => {
@@ -639,7 +660,7 @@ impl Reconstruction {
         let r = &self.initial;
         let c = |which| self.bias(p, which);
         InitialState {
-            altitude_m: r.altitude_m,
+            altitude_m: r.altitude_m + c(TuneParam::InitialAltitude),
             tas_m_s: r.tas_m_s + c(TuneParam::InitialTas),
             alpha_rad: r.alpha_rad
                 - if r.alpha_recorded {
@@ -649,7 +670,11 @@ impl Reconstruction {
                 }
                 + c(TuneParam::InitialAlpha),
             beta_rad: c(TuneParam::InitialBeta),
-            euler_rad: (r.phi_rad, r.theta_rad, r.psi_rad),
+            euler_rad: (
+                r.phi_rad + c(TuneParam::InitialPhi),
+                r.theta_rad + c(TuneParam::InitialTheta),
+                r.psi_rad + c(TuneParam::InitialPsi),
+            ),
             rates_rad_s: Vector3::new(
                 c(TuneParam::InitialP),
                 c(TuneParam::InitialQ),
@@ -1356,7 +1381,7 @@ fn build(
     let mut tune = Vec::new();
     for (k, t) in fit.tune.iter().enumerate() {
         let (param, scale) = TuneParam::parse(&t.parameter).ok_or_else(|| {
-            (format!("fit.tune[{k}].parameter"), format!("unknown parameter '{}' (expected delta_cl, delta_cd, delta_cm, delta_c_roll, delta_c_yaw, thrust_factor, alpha_bias, altitude_bias, nz_bias, nx_bias, initial_alpha, initial_beta, initial_tas, initial_p, initial_q, initial_r)", t.parameter))
+            (format!("fit.tune[{k}].parameter"), format!("unknown parameter '{}' (expected delta_cl, delta_cd, delta_cm, delta_c_roll, delta_c_yaw, thrust_factor, alpha_bias, altitude_bias, nz_bias, nx_bias, initial_alpha, initial_beta, initial_tas, initial_altitude, initial_theta, initial_phi, initial_psi, initial_p, initial_q, initial_r, microburst_north, microburst_east, microburst_radius, microburst_outflow_depth, microburst_boundary_layer, microburst_peak_outflow)", t.parameter))
         })?;
         let (lo, hi) = (t.bounds[0] * scale, t.bounds[1] * scale);
         if hi.is_nan() || hi <= lo {

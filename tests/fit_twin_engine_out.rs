@@ -100,7 +100,11 @@ fn fit_beats_the_wind_triangle_in_the_engine_out_sideslip() {
     for (name, truth, bar) in [("delta_cd", 0.004, 0.002), ("thrust_factor", 0.96, 0.015)] {
         let p = r.tuning.iter().find(|t| t.name == name).unwrap();
         println!("{name} = {} ± {} (truth {truth})", p.value, p.sigma);
-        assert!((p.value - truth).abs() < bar, "{name} {} vs {truth}", p.value);
+        assert!(
+            (p.value - truth).abs() < bar,
+            "{name} {} vs {truth}",
+            p.value
+        );
     }
     // the identified initial sideslip against the truth's at the window start.
     // Measured: 4.72 ± 0.04° vs 5.25°: the sideslip is found, but not within 3σ (its

@@ -12,8 +12,6 @@ use recording_common as common;
 use recon::recording::arinc717::{self, WordFormat};
 use recon::recording::export::{self, McapWriteOptions};
 use recon::recording::{self, RecorderMap, Recording};
-use std::fmt::Write as _;
-use std::path::Path;
 
 const MIB: u64 = 1 << 20;
 
@@ -21,22 +19,7 @@ const MIB: u64 = 1 << 20;
 fn arinc717_reads_a_large_file_through_a_bounded_buffer() {
     let map = RecorderMap::load(&common::recorder("l410-fdr-717.toml")).unwrap();
     let layout = arinc717::load_layout(&map).unwrap();
-    let resolved = map.resolve().unwrap();
-    // an 80 s (5 superframe) flight, exported and tiled to ~40 MB
-    let mut csv = String::from("time [s]");
-    for rc in &resolved {
-        let _ = write!(csv, ",{} [{}]", rc.name, rc.spec.unit);
-    }
-    csv.push('\n');
-    for i in 0..320 {
-        let t = f64::from(i) * 0.25;
-        let _ = write!(csv, "{t}");
-        for k in 0..resolved.len() {
-            let _ = write!(csv, ",{}", 1.0 + 0.5 * (t * 0.1 + k as f64).sin());
-        }
-        csv.push('\n');
-    }
-    let flight = export::read_flight(csv.as_bytes(), Path::new("f.csv")).unwrap();
+    let flight = common::synthetic_flight(&map);
     let (one, _) = export::export_arinc717(&flight, &map, &layout, WordFormat::Aligned16).unwrap();
     let copies = 40_000_000 / one.len() + 1;
     let dir = tempfile::tempdir().unwrap();

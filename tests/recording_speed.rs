@@ -116,21 +116,7 @@ fn import_speed() {
     // ARINC 717: an 80 s synthetic flight (5 superframes) tiled
     let m717 = RecorderMap::load(&common::recorder("l410-fdr-717.toml")).unwrap();
     let layout = arinc717::load_layout(&m717).unwrap();
-    let resolved = m717.resolve().unwrap();
-    let mut fc = String::from("time [s]");
-    for rc in &resolved {
-        let _ = write!(fc, ",{} [{}]", rc.name, rc.spec.unit);
-    }
-    fc.push('\n');
-    for i in 0..320 {
-        let t = f64::from(i) * 0.25;
-        let _ = write!(fc, "{t}");
-        for k in 0..resolved.len() {
-            let _ = write!(fc, ",{}", 1.0 + 0.5 * (t * 0.1 + k as f64).sin());
-        }
-        fc.push('\n');
-    }
-    let flight = export::read_flight(fc.as_bytes(), Path::new("f.csv")).unwrap();
+    let flight = common::synthetic_flight(&m717);
     for (name, format) in [
         ("arinc717 aligned16", WordFormat::Aligned16),
         ("arinc717 packed12", WordFormat::Packed12),

@@ -159,30 +159,27 @@ fn fast_decimal(b: &[u8]) -> Option<f64> {
         Some(b'+') => (false, &b[1..]),
         _ => (false, b),
     };
-    let mut m: u64 = 0;
-    let mut i = 0;
-    // integer digits, then the fraction's
-    while let Some(&c) = digits.get(i) {
-        let d = c.wrapping_sub(b'0');
-        if d > 9 {
-            break;
+    // a run of digits from `i` into the mantissa `m`: how many
+    let digits_into = |m: &mut u64, mut i: usize| {
+        let start = i;
+        while let Some(d) = digits
+            .get(i)
+            .map(|c| c.wrapping_sub(b'0'))
+            .filter(|d| *d <= 9)
+        {
+            *m = m.wrapping_mul(10).wrapping_add(u64::from(d));
+            i += 1;
         }
-        m = m.wrapping_mul(10).wrapping_add(u64::from(d));
-        i += 1;
-    }
-    let int_digits = i;
+        i - start
+    };
+    let mut m: u64 = 0;
+    // integer digits, then the fraction's
+    let int_digits = digits_into(&mut m, 0);
+    let mut i = int_digits;
     let mut decimals = 0;
     if digits.get(i) == Some(&b'.') {
-        i += 1;
-        while let Some(&c) = digits.get(i) {
-            let d = c.wrapping_sub(b'0');
-            if d > 9 {
-                break;
-            }
-            m = m.wrapping_mul(10).wrapping_add(u64::from(d));
-            i += 1;
-            decimals += 1;
-        }
+        decimals = digits_into(&mut m, i + 1);
+        i += 1 + decimals;
     }
     let n_digits = int_digits + decimals;
     // 19 digits cannot overflow a u64; exactness needs m <= 2^53

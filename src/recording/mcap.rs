@@ -681,17 +681,7 @@ fn message_fields(op: u8, body: &[u8]) -> Option<(u16, u64, u64, &[u8])> {
 /// Parses the records the importer uses; `Ok(None)` for every other kind
 /// (skipped unparsed), `Err` for a damaged one.
 fn parse(op: u8, body: &[u8]) -> Result<Option<Record<'_>>, String> {
-    if ![
-        OP_SCHEMA,
-        OP_CHANNEL,
-        OP_MESSAGE,
-        OP_CHUNK,
-        OP_CHUNK_INDEX,
-        OP_FOOTER,
-        OP_DATA_END,
-    ]
-    .contains(&op)
-    {
+    if !used(op) {
         return Ok(None);
     }
     if !lengths_ok(op, body) {

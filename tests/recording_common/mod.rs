@@ -102,3 +102,23 @@ pub fn write_temp(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
     std::fs::write(&p, bytes).unwrap();
     p
 }
+
+/// An 80 s synthetic flight (5 superframes at 4 Hz) of every channel of `map`,
+/// smooth sines within their ranges, as the flight CSV the exporters read.
+pub fn synthetic_flight(map: &recon::recording::RecorderMap) -> recon::recording::export::Flight {
+    let resolved = map.resolve().unwrap();
+    let mut csv = String::from("time [s]");
+    for rc in &resolved {
+        let _ = write!(csv, ",{} [{}]", rc.name, rc.spec.unit);
+    }
+    csv.push('\n');
+    for i in 0..320 {
+        let t = f64::from(i) * 0.25;
+        let _ = write!(csv, "{t}");
+        for k in 0..resolved.len() {
+            let _ = write!(csv, ",{}", 1.0 + 0.5 * (t * 0.1 + k as f64).sin());
+        }
+        csv.push('\n');
+    }
+    recon::recording::export::read_flight(csv.as_bytes(), Path::new("f.csv")).unwrap()
+}

@@ -62,17 +62,7 @@ fn mcap_reads_a_large_file_chunk_by_chunk_indexed_and_linear() {
     let rec = recording::import(&common::case("recorded.csv"), &map).unwrap();
     // the L410 recording tiled in time: 9 MB of zstd chunks of 64 KiB (18 MB with the indexes)
     let copies = 200;
-    let mut big = Recording {
-        channels: rec.channels.iter().map(|c| c.clone_meta()).collect(),
-        ..rec.clone()
-    };
-    for k in 0..copies {
-        for (b, c) in big.channels.iter_mut().zip(&rec.channels) {
-            b.times
-                .extend(c.times.iter().map(|t| t + f64::from(k) * 75.125));
-            b.values.extend(&c.values);
-        }
-    }
+    let big = common::tiled(&rec, copies);
     let dir = tempfile::tempdir().unwrap();
     for summary in [true, false] {
         let path = dir.path().join(format!("big-{summary}.mcap"));

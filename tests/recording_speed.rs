@@ -9,7 +9,7 @@ use recording_common as common;
 
 use recon::recording::arinc717::{self, WordFormat};
 use recon::recording::export::{self, McapWriteOptions};
-use recon::recording::{self, RecorderMap, Recording};
+use recon::recording::{self, RecorderMap};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -90,17 +90,7 @@ fn import_speed() {
     // MCAP: the same samples, JSON messages, zstd chunks
     let rec = recording::import(&common::case("recorded.csv"), &map).unwrap();
     let copies = target / 500_000;
-    let mut big = Recording {
-        channels: rec.channels.iter().map(|c| c.clone_meta()).collect(),
-        ..rec.clone()
-    };
-    for k in 0..copies {
-        for (b, c) in big.channels.iter_mut().zip(&rec.channels) {
-            b.times
-                .extend(c.times.iter().map(|t| t + k as f64 * 75.125));
-            b.values.extend(&c.values);
-        }
-    }
+    let big = common::tiled(&rec, copies);
     let mcap = dir.path().join("big.mcap");
     let f = std::fs::File::create(&mcap).unwrap();
     export::write_mcap_json(

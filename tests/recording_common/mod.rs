@@ -122,3 +122,20 @@ pub fn synthetic_flight(map: &recon::recording::RecorderMap) -> recon::recording
     }
     recon::recording::export::read_flight(csv.as_bytes(), Path::new("f.csv")).unwrap()
 }
+
+/// `rec` tiled in time `copies` times, each copy 75.125 s after the one before
+/// (the L410 recording's span and a gap).
+pub fn tiled(rec: &recon::recording::Recording, copies: usize) -> recon::recording::Recording {
+    let mut big = recon::recording::Recording {
+        channels: rec.channels.iter().map(|c| c.clone_meta()).collect(),
+        ..rec.clone()
+    };
+    for k in 0..copies {
+        for (b, c) in big.channels.iter_mut().zip(&rec.channels) {
+            b.times
+                .extend(c.times.iter().map(|t| t + k as f64 * 75.125));
+            b.values.extend(&c.values);
+        }
+    }
+    big
+}

@@ -106,10 +106,10 @@ fn fit_beats_the_wind_triangle_in_the_engine_out_sideslip() {
             p.value
         );
     }
-    // the identified initial sideslip against the truth's at the window start.
-    // Measured: 4.72 ± 0.04° vs 5.25°: the sideslip is found, but not within 3σ (its
-    // σ from the Jacobian ignores its correlation with the initial rates and the
-    // 2-s wind nodes, which absorb the first dutch-roll half-cycle)
+    // the identified initial sideslip against the truth's at the window start, found
+    // from a start of zero (the case gives no first guess). Measured: 4.78 ± 0.04° vs
+    // 5.25°: found, but not within 3σ; the first dutch-roll cycles are not reproduced
+    // (φ residual 0.47° in the first 10 s, 0.06° after 30 s)
     let beta0 = twin::at(&t, &twin::column(&flight, Var::Beta), r.window_s[0]).to_degrees();
     let b = r.tuning.iter().find(|t| t.name == "initial_beta").unwrap();
     println!("initial_beta = {} ± {} (truth {beta0})", b.value, b.sigma);

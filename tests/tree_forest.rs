@@ -81,7 +81,11 @@ fn small_text() -> String {
 }
 
 fn small_run() -> TreeRun {
-    let forest = Forest::parse(Path::new("small.toml"), &small_text()).unwrap();
+    first_tree_run(&Forest::parse(Path::new("small.toml"), &small_text()).unwrap())
+}
+
+/// The run of a forest's first tree, with the forest's constraints and categories.
+fn first_tree_run(forest: &Forest) -> TreeRun {
     let plan = &forest.trees[0];
     let case = Case::load(&plan.case_path).unwrap();
     let constraints = load_constraints(&forest.constraints_path).unwrap();
@@ -309,11 +313,7 @@ fn severity(b: &BranchRecord) -> u8 {
 fn engine_out_go_around_steeper_path_is_worse() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/tree_s6_subgrid.toml");
     let forest = Forest::load(&path).unwrap();
-    let plan = &forest.trees[0];
-    let case = Case::load(&plan.case_path).unwrap();
-    let constraints = load_constraints(&forest.constraints_path).unwrap();
-    let config = CategoryConfig::load(forest.categories_path.as_ref().unwrap()).unwrap();
-    let run = TreeRun::new(plan, &case, &constraints, &config).unwrap();
+    let run = first_tree_run(&forest);
     let got = grow_into(&run, &tmp("s6-subgrid.sqlite"), 2, None);
     assert_eq!(got.len(), 9);
     // branch order: k_w slowest, theta_g fastest (the formula's order)
@@ -396,12 +396,8 @@ fn terrain_impact_is_category_v_but_a_landing_is_not() {
     // (1) into the ground
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/tree_s6_subgrid.toml");
     let forest = Forest::load(&path).unwrap();
-    let plan = &forest.trees[0];
-    let case = Case::load(&plan.case_path).unwrap();
-    let constraints = load_constraints(&forest.constraints_path).unwrap();
-    let config = CategoryConfig::load(forest.categories_path.as_ref().unwrap()).unwrap();
-    let run = TreeRun::new(plan, &case, &constraints, &config).unwrap();
-    let branches = plan.branches();
+    let run = first_tree_run(&forest);
+    let branches = forest.trees[0].branches();
     let steep = &branches[2]; // k_w 0.25, θ_G 7°
     assert!((steep.values_si[2] - 7f64.to_radians()).abs() < 1e-12);
     let rec = run.run_branch(steep, &mut run.grader(), false);
@@ -445,6 +441,8 @@ fn terrain_impact_is_category_v_but_a_landing_is_not() {
     let t9 = seed.trees.iter().find(|t| t.id == "T9").unwrap();
     let case = Case::load(&t9.case_path).unwrap();
     let constraints = load_constraints(t9.constraints_path.as_ref().unwrap()).unwrap();
+    // graded with the categories of part (1)'s forest
+    let config = CategoryConfig::load(forest.categories_path.as_ref().unwrap()).unwrap();
     let run = TreeRun::new(t9, &case, &constraints, &config).unwrap();
     let near = |a: f64, b: f64| (a - b).abs() < 1e-9;
     let branch = t9

@@ -104,7 +104,7 @@ pub fn place_microburst(
         .tune
         .iter()
         .enumerate()
-        .filter(|(_, (t, _, _))| t.name().starts_with("microburst_"))
+        .filter(|(_, (t, _, _))| t.is_microburst())
         .map(|(i, (_, lo, hi))| (problem.n_wind() + i, *lo, *hi))
         .collect();
     if unknowns.is_empty() || !(kin.horizontal || kin.vertical) {

@@ -340,6 +340,18 @@ impl TuneParam {
             TuneParam::MicroburstPeakOutflow => "microburst_peak_outflow",
         }
     }
+    /// Whether this is one of the downburst hypothesis's unknowns.
+    pub fn is_microburst(self) -> bool {
+        matches!(
+            self,
+            TuneParam::MicroburstNorth
+                | TuneParam::MicroburstEast
+                | TuneParam::MicroburstRadius
+                | TuneParam::MicroburstOutflowDepth
+                | TuneParam::MicroburstBoundaryLayer
+                | TuneParam::MicroburstPeakOutflow
+        )
+    }
     /// Display unit of the parameter and its SI scale.
     pub fn unit(self) -> (&'static str, f64) {
         match self {
@@ -1180,6 +1192,18 @@ fn build(
             theta - (climb / tas_m_s.max(1.0)).clamp(-1.0, 1.0).asin()
         }
     };
+    // the position over the case's plane: from the recorded latitude and longitude
+    let (north_m, east_m) = match (value_at(Var::Latitude), value_at(Var::Longitude)) {
+        (Some(lat), Some(lon)) => {
+            let ned = case.environment.plane.ned_from_geodetic(
+                lat.to_degrees(),
+                lon.to_degrees(),
+                altitude_m,
+            );
+            (ned.x, ned.y)
+        }
+        _ => (0.0, 0.0),
+    };
     let initial = InitialRecord {
         altitude_m,
         tas_m_s,
@@ -1188,19 +1212,9 @@ fn build(
         theta_rad: theta,
         phi_rad: need(Var::Phi)?,
         psi_rad: need(Var::Psi)?,
-        north_m: 0.0,
-        east_m: 0.0,
+        north_m,
+        east_m,
     };
-    let mut initial = initial;
-    if let (Some(lat), Some(lon)) = (value_at(Var::Latitude), value_at(Var::Longitude)) {
-        let ned = case.environment.plane.ned_from_geodetic(
-            lat.to_degrees(),
-            lon.to_degrees(),
-            altitude_m,
-        );
-        initial.north_m = ned.x;
-        initial.east_m = ned.y;
-    }
     let mut drive = Vec::new();
     for (k, name) in fit.drive.iter().enumerate() {
         let key = format!("fit.drive[{k}]");
@@ -1488,7 +1502,11 @@ fn build(
             _ => 0.0,
         };
         let value = t.initial.unwrap_or(default);
-        if !(t.bounds[0]..=t.bounds[1]).contains(&value) {
+        // (an explicit `initial` was checked with the bounds above)
+        if t.initial.is_none()
+            && param.is_microburst()
+            && !(t.bounds[0]..=t.bounds[1]).contains(&value)
+        {
             return Err((
                 format!("fit.tune[{i}].bounds"),
                 format!(
@@ -1535,7 +1553,7 @@ fn validate_microburst_bounds(
     let Some(m) = guess else {
         return match tune
             .iter()
-            .position(|(t, _, _)| t.name().starts_with("microburst_"))
+            .position(|(t, _, _)| t.is_microburst())
         {
             Some(k) => Err((
                 format!("fit.tune[{k}].parameter"),
@@ -1705,7 +1723,7 @@ pub fn run(case_path: &Path, case: &Case) -> Result<FitOutcome, FileError> {
     let path = problem.path_at_nodes(&params);
     let met = problem.wind_met(&params, &path);
     let burst_indices: Vec<usize> = (0..problem.tune.len())
-        .filter(|i| problem.tune[*i].0.name().starts_with("microburst_"))
+        .filter(|i| problem.tune[*i].0.is_microburst())
         .map(|i| problem.n_wind() + i)
         .collect();
     let burst_slopes: Vec<Vec<Vector3<f64>>> = burst_indices
@@ -2090,7 +2108,7 @@ fn s0_scenario(case_path: &Path, out: &FitOutcome) -> Result<String, String> {
         // initial-state corrections are in [initial], the downburst in [[wind]]; the
         // accelerometer biases are the recorder's, not the model's
         if param.name().starts_with("initial_")
-            || param.name().starts_with("microburst_")
+            || param.is_microburst()
             || matches!(param, TuneParam::NzBias | TuneParam::NxBias)
         {
             continue;

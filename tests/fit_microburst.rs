@@ -118,8 +118,14 @@ fn fit_recovers_the_microburst_and_the_offsets_and_s0_flies_the_fit() {
     );
 
     // the hidden downburst (truth/truth.toml: shaft 2200 m north, 150 m east, R = 800 m,
-    // peak outflow 11 m/s) and the AoA vane bias, each within 3σ of its identified value
-    // (measured 2150 ± 79, 192 ± 28, 797 ± 64 m, 10.0 ± 0.9 m/s, 0.392 ± 0.010 deg)
+    // peak outflow 11 m/s), the AoA vane bias, and the drag increment and thrust factor
+    // (truth 0.004, 0.96), each within 3σ of its identified value (measured 2150 ± 82,
+    // 191 ± 29, 795 ± 64 m, 9.9 ± 0.9 m/s, 0.395 ± 0.010 deg, 0.00477 ± 0.00033 and
+    // 0.9655 ± 0.0022). The last two were 4.2σ and 4.8σ off (0.00539, 0.9706) while the
+    // gear discrete (up / in transit / down at 1 Hz) was read as straight lines between
+    // its samples: its drag then sat up to a second away from the truth's in 31–36 s.
+    // Flown as the gear actuator's 5 s ramp consistent with the samples they come back;
+    // the same twin recorded without noise gives 0.00427 and 0.9623 (0.8σ, 1.0σ).
     assert_within_3_sigma(
         r,
         &[
@@ -128,7 +134,17 @@ fn fit_recovers_the_microburst_and_the_offsets_and_s0_flies_the_fit() {
             ("microburst_radius", 800.0),
             ("microburst_peak_outflow", 11.0),
             ("alpha_bias", 0.4),
+            ("delta_cd", 0.004),
+            ("thrust_factor", 0.96),
         ],
+    );
+    // the gear transit is flown as its actuator moves, and the report says so
+    assert!(
+        r.diagnostics
+            .iter()
+            .any(|d| d.starts_with("gear: a discrete record")),
+        "{:?}",
+        r.diagnostics
     );
     // the outflow depth (truth 400 m) is not seen by a climb-out above it: the fit says so
     assert!(
@@ -138,20 +154,6 @@ fn fit_recovers_the_microburst_and_the_offsets_and_s0_flies_the_fit() {
         "{:?}",
         r.diagnostics
     );
-    // drag increment and thrust factor: measured 0.00539 ± 0.00033 and 0.9706 ± 0.0022,
-    // 4.2σ and 4.8σ from the truth (0.004, 0.96) along their correlated direction
-    // (more thrust and more drag). Not the wind: a twin whose truth flies the fit's own
-    // wind model gives the same; with the window from 38 s (gear up) both are within
-    // 2.3σ. The gear-transit seconds are the open cause (issue 5); held here at 5σ.
-    for (name, truth) in [("delta_cd", 0.004), ("thrust_factor", 0.96)] {
-        let p = r.tuning.iter().find(|t| t.name == name).unwrap();
-        assert!(
-            (p.value - truth).abs() < 5.0 * p.sigma,
-            "{name}: {} ± {} vs {truth}",
-            p.value,
-            p.sigma
-        );
-    }
 
     // S0 flies the fitted flight: simulated, it matches the fit's traces
     let dir = tempfile::tempdir().unwrap();

@@ -14,11 +14,12 @@
 //! cannot change the flight before the node preceding it, so its column is
 //! simulated from a checkpoint of the nominal run there.
 
+pub mod actuator;
 pub mod first_stage;
 pub mod kinematic;
 pub mod lm;
 
-use crate::aircraft::Table;
+use crate::aircraft::{RateClass, Table};
 use crate::dynamics::Simulation;
 use crate::dynamics::atmosphere;
 use crate::dynamics::model::{Controls, Model, Outputs, StateVec, ix, ned_from_body, steady_spool};
@@ -394,6 +395,8 @@ pub struct Reconstruction {
     pub duration_s: f64,
     /// Driving control histories: control, times (case time), SI values.
     pub drive: Vec<(ControlId, Vec<f64>, Vec<f64>)>,
+    /// How the drives were read from the record (discretes rebuilt as actuator ramps).
+    pub drive_notes: Vec<String>,
     /// Recorded attitudes tracked by the pilot loop.
     pub goals: Vec<Goal>,
     pub references: Vec<Reference>,
@@ -1216,6 +1219,7 @@ fn build(
         east_m,
     };
     let mut drive = Vec::new();
+    let mut drive_notes = Vec::new();
     for (k, name) in fit.drive.iter().enumerate() {
         let key = format!("fit.drive[{k}]");
         let c = ControlId::from_name(name, n_engines)
@@ -1242,9 +1246,37 @@ fn build(
         let ch = rec
             .by_var(var)
             .ok_or_else(|| (key.clone(), format!("the recording has no {var} channel")))?;
-        let (times, values) = window_samples(ch, t0, t1);
+        let (mut times, mut values) = window_samples(ch, t0, t1);
         if times.is_empty() {
             return Err((key, format!("{var} has no samples in the window")));
+        }
+        // a record whose step is a sizable part of the control's travel (the
+        // gear's up / in transit / down) moves as the control's actuator does
+        let limit = c.limit(&case.aircraft.controls);
+        if let Some(step) = actuator::record_step(ch)
+            && step >= actuator::COARSE_FRACTION_OF_TRAVEL * (limit.max - limit.min)
+        {
+            let rate = limit.rates[RateClass::Normal as usize];
+            let motion = actuator::ramps_at_actuator_rate(&times, &values, 0.5 * step, rate);
+            let rebuilt = values.windows(2).filter(|w| w[0] != w[1]).count() > 0;
+            if rebuilt {
+                drive_notes.push(if motion.inconsistent_at_s.is_empty() {
+                    format!(
+                        "{var}: a discrete record; its transitions are flown as the actuator's ramps at its normal rate ({rate:.3} /s), each within half a recorded step of every sample"
+                    )
+                } else {
+                    format!(
+                        "{var}: no ramp at the actuator's normal rate ({rate:.3} /s) agrees with the record at {} s after the window start: flown as recorded there",
+                        motion
+                            .inconsistent_at_s
+                            .iter()
+                            .map(|t| format!("{t:.2}"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                });
+            }
+            (times, values) = (motion.times_s, motion.values);
         }
         drive.push((c, times, values));
     }
@@ -1448,6 +1480,7 @@ fn build(
         dt_s: fit.dt_s,
         duration_s,
         drive,
+        drive_notes,
         goals,
         references,
         node_times,
@@ -1652,7 +1685,7 @@ pub fn run(case_path: &Path, case: &Case) -> Result<FitOutcome, FileError> {
         }
     }
     let sigma_of = |i: usize| cov[(i, i)].max(0.0).sqrt();
-    let mut diagnostics = Vec::new();
+    let mut diagnostics = problem.drive_notes.clone();
     let missing: Vec<&str> = [
         (
             !kin.horizontal,

@@ -75,7 +75,7 @@ fn fit_beats_the_wind_triangle_in_the_engine_out_sideslip() {
         "wind RMS against the truth: fit north {n:.3}, east {e:.3}, down {d:.3}, horizontal {horizontal:.3} m/s; \
          wind triangle horizontal {kh:.3}, down {kd:.3} m/s"
     );
-    // measured: fit horizontal 0.097 (north 0.070, east 0.066), down 0.034 m/s;
+    // measured: fit horizontal 0.099 (north 0.077, east 0.063), down 0.025 m/s;
     // triangle horizontal 5.62 (V·β), down 1.00 m/s (sideslip and AoA-vane bias ignored)
     assert!(
         kh > 0.5,
@@ -89,27 +89,28 @@ fn fit_beats_the_wind_triangle_in_the_engine_out_sideslip() {
 
     twin::assert_record_fitted(r);
 
-    twin::assert_within_3_sigma(r, &[("alpha_bias", 0.4)]);
-    // Drag increment and thrust factor: measured 0.0054 ± 0.0002 and 0.971 ± 0.0005,
-    // not within 3σ of the truth (0.004, 0.96): more thrust and more drag. Bisected in
-    // session 4 by re-recording this truth with chosen sensors quiet: with no noise the
-    // fit gives 0.0038 and 0.958; with noise on one compared channel at a time, 0.0032–
-    // 0.0039 and 0.954–0.959; with the noise of all the attitude, air-data and ground
-    // channels together, 0.0058 and 0.973. The estimator is biased by the combined
-    // noise (open in issue 5); held here to the engineering bar of 0.002 and 1.5 %.
-    for (name, truth, bar) in [("delta_cd", 0.004, 0.002), ("thrust_factor", 0.96, 0.015)] {
-        let p = r.tuning.iter().find(|t| t.name == name).unwrap();
-        println!("{name} = {} ± {} (truth {truth})", p.value, p.sigma);
-        assert!(
-            (p.value - truth).abs() < bar,
-            "{name} {} vs {truth}",
-            p.value
-        );
-    }
+    // the AoA-vane bias, drag increment and thrust factor within 3σ of the truth (0.4°,
+    // 0.004, 0.96). Measured 0.410 ± 0.012°, 0.00416 ± 0.00114 and 0.961 ± 0.009 (seeds 7
+    // and 42 of the same sensors: 0.00417 / 0.963 and 0.00324 / 0.953). Before, a track
+    // sample whose step crossed north (359.9° → 0.1°) was interpolated without the wrap:
+    // that residual jumped by ~900σ when a parameter moved the crossing, the yaw
+    // increment's column came out 48 times too large, and the fit stopped on the jump at
+    // 0.0054 ± 0.0002 and 0.971 ± 0.0005.
+    twin::assert_within_3_sigma(
+        r,
+        &[
+            ("alpha_bias", 0.4),
+            ("delta_cd", 0.004),
+            ("thrust_factor", 0.96),
+        ],
+    );
     // the identified initial sideslip against the truth's at the window start, found
-    // from a start of zero (the case gives no first guess). Measured: 4.78 ± 0.04° vs
-    // 5.25°: found, but not within 3σ; the first dutch-roll cycles are not reproduced
-    // (φ residual 0.47° in the first 10 s, 0.06° after 30 s)
+    // from a start of zero (the case gives no first guess). Measured: 4.79 ± 0.04° vs
+    // 5.25°: found, but not within 3σ. At the window start the pilot is working the
+    // ailerons (9° → 20° in one second) that the record samples at 2 Hz, and the first
+    // wind node takes the rest: the fitted east wind there is 4.77 against 4.33 m/s, the
+    // V·β of the 0.46° (by 45 s sideslip and wind agree with the truth to 0.05° and
+    // 0.05 m/s, S0 flown against the truth flight)
     let beta0 = twin::at(&t, &twin::column(&flight, Var::Beta), r.window_s[0]).to_degrees();
     let b = r.tuning.iter().find(|t| t.name == "initial_beta").unwrap();
     println!("initial_beta = {} ± {} (truth {beta0})", b.value, b.sigma);

@@ -901,7 +901,8 @@ impl Reconstruction {
                     };
                     let a = prev[r.var as usize];
                     let b = o[r.var as usize];
-                    let v = if r.var == Var::Psi {
+                    // heading and track wrap (a track about north crosses 0/360)
+                    let v = if matches!(r.var, Var::Psi | Var::Track) {
                         a + crate::pilot::wrap_angle(b - a) * f
                     } else {
                         a + (b - a) * f

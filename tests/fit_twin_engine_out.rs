@@ -120,3 +120,46 @@ fn fit_beats_the_wind_triangle_in_the_engine_out_sideslip() {
         b.value
     );
 }
+
+/// The Jacobian the fit uses is the slope of the residuals over a step 100 times
+/// larger: near the truth's tuning (from the fit's first guess of the wind and
+/// initial state) every model/initial-state column agrees with a central
+/// difference at step 1e-3 · (1 + |p|) to 5 % (measured: 1.3 % for ΔCD, the most
+/// curved, below 1 % for the other 14). A residual that jumps inside the
+/// Jacobian's step, or a column taken from an inconsistent restart, fails this.
+/// (The jump found in session 5, a track sample across north, shows only where a
+/// record sample falls in the crossing step: src/fit/mod.rs tests it directly.)
+#[test]
+fn the_fit_jacobian_is_the_slope_of_the_residuals() {
+    use argmin::core::Operator;
+    let path = case_dir().join("case.toml");
+    let case = Case::load(&path).unwrap();
+    let (problem, _, _, p, _) = recon::fit::setup(&path, &case).unwrap();
+    // a point near the solution: the fit's first guess moved to the truth's tuning
+    let mut p = p;
+    let nw = problem.n_wind();
+    for (i, (param, _, _)) in problem.tune.iter().enumerate() {
+        match param.name() {
+            "delta_cd" => p[nw + i] = 0.004,
+            "thrust_factor" => p[nw + i] = 0.96,
+            _ => {}
+        }
+    }
+    let jac = problem.jacobian_at(&p);
+    for (i, (param, _, _)) in problem.tune.iter().enumerate() {
+        let j = nw + i;
+        let h = 1e-3 * (1.0 + p[j].abs());
+        let (mut up, mut down) = (p.clone(), p.clone());
+        up[j] += h;
+        down[j] -= h;
+        let slope = (problem.apply(&up).unwrap() - problem.apply(&down).unwrap()) / (2.0 * h);
+        let column = jac.column(j);
+        let rel = (column - &slope).norm() / slope.norm();
+        println!(
+            "{}: |J| {:.4e}, relative difference {rel:.2e}",
+            param.name(),
+            slope.norm()
+        );
+        assert!(rel < 0.05, "{}: relative difference {rel}", param.name());
+    }
+}

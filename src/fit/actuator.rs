@@ -58,7 +58,8 @@ pub fn ramps_at_actuator_rate(
         values: Vec::with_capacity(n + 4),
         inconsistent_at_s: Vec::new(),
     };
-    if n == 0 || !(rate_per_s > 0.0) || !(half_resolution >= 0.0) {
+    let usable = rate_per_s > 0.0 && half_resolution >= 0.0; // false for NaN too
+    if n == 0 || !usable {
         out.times_s.extend_from_slice(&times_s[..n]);
         out.values.extend_from_slice(&values[..n]);
         return out;

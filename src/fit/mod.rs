@@ -901,13 +901,7 @@ impl Reconstruction {
                     };
                     let a = prev[r.var as usize];
                     let b = o[r.var as usize];
-                    // heading and track wrap (a track about north crosses 0/360)
-                    let v = if matches!(r.var, Var::Psi | Var::Track) {
-                        a + crate::pilot::wrap_angle(b - a) * f
-                    } else {
-                        a + (b - a) * f
-                    };
-                    simulated[j][next[j]] = v;
+                    simulated[j][next[j]] = output_between(r.var, a, b, f);
                     next[j] += 1;
                 }
             }
@@ -1622,6 +1616,18 @@ fn window_samples(ch: &crate::recording::Channel, t0: f64, t1: f64) -> (Vec<f64>
         .unzip()
 }
 
+/// The value of an output a fraction `f` of the way through a step from `a` to
+/// `b` (SI): heading and track along the shorter arc, since a track about north
+/// crosses 0/360 (read straight, that sample would be 180° off, and its residual
+/// would jump whenever a parameter moved the crossing across it).
+fn output_between(var: Var, a: f64, b: f64, f: f64) -> f64 {
+    if matches!(var, Var::Psi | Var::Track) {
+        a + crate::pilot::wrap_angle(b - a) * f
+    } else {
+        a + (b - a) * f
+    }
+}
+
 /// Runs the fit and assembles the report.
 pub fn run(case_path: &Path, case: &Case) -> Result<FitOutcome, FileError> {
     let started = std::time::Instant::now();
@@ -2175,4 +2181,22 @@ fn s0_scenario(case_path: &Path, out: &FitOutcome) -> Result<String, String> {
          # Time 0 is the start of the reconstruction window.\n\n{body}",
         case_path.display()
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_track_sample_in_a_step_across_north_is_on_the_short_arc() {
+        let (a, b) = (359.9f64.to_radians(), 0.1f64.to_radians());
+        // a quarter of the way from 359.9° to 0.1° is 359.95° (−0.05°), not 270°
+        for var in [Var::Track, Var::Psi] {
+            let v = output_between(var, a, b, 0.25).to_degrees();
+            assert!((v.rem_euclid(360.0) - 359.95).abs() < 1e-9, "{var}: {v}");
+        }
+        // other outputs are interpolated straight
+        let v = output_between(Var::Phi, a, b, 0.25).to_degrees();
+        assert!((v - 269.95).abs() < 1e-9, "{v}");
+    }
 }

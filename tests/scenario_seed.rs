@@ -272,6 +272,96 @@ fn s2_continued_takeoff_with_the_left_engine_out() {
     assert!(l0 >= 0.07 - 1e-12 && l1 <= 1.0 + 1e-12, "lever {l0}..{l1}");
 }
 
+/// Last sample with weight on any wheel before `t_end` (the end of the ground roll).
+fn last_on_ground(f: &Flight, t_end: f64) -> f64 {
+    let time = col(f, Var::Time);
+    let on = col(f, Var::OnGround);
+    time.iter()
+        .zip(&on)
+        .filter(|(t, g)| **t < t_end && **g > 0.5)
+        .map(|(t, _)| *t)
+        .fold(f64::NAN, f64::max)
+}
+
+#[test]
+fn s3_continued_takeoff_on_a_wet_runway_in_a_cross_wind() {
+    let (f, s, log) = fly("cases/seed-000/s3-crosswind-wet-takeoff/case.toml");
+    let (e2, e3, e4, e5) = (at(&s, "E2"), at(&s, "E3"), at(&s, "E4"), at(&s, "E5"));
+    let (e6, e7, e8, end) = (at(&s, "E6"), at(&s, "E7"), at(&s, "E8"), at(&s, "E99"));
+    // Seed 000 S3: S2's events (E2 V_EF between E1 and E3, then as S1) ...
+    assert!(e2 < e3 && e3 <= e5 && e5 < e6 && e6 < e7 && e7 < e8 && e8 < end);
+    assert!(e3 < e4, "{:?}", s.event_times);
+    // ... with Y1 and W1 opened at the start event E1.
+    for id in ["Y1", "W1"] {
+        let open = log
+            .processes
+            .iter()
+            .find(|p| p.process == id && p.reason.contains("source event E1"))
+            .unwrap_or_else(|| panic!("{id} not opened by E1"));
+        assert!(open.time_s.abs() < 1e-9, "{id} opened at {} s", open.time_s);
+    }
+    // W1 is Table 8's W_yg (0, 10, 10, 10 m/s at 0, 3, 10, 20 s; the seed's y to the left,
+    // on a runway heading 000: wind_east = -W_yg), interpolated linearly: -5 m/s at 1.5 s.
+    for (t, east) in [(1.5, -5.0), (3.0, -10.0), (10.0, -10.0), (e5, -10.0)] {
+        let (w_e, w_n) = (
+            value_at(&f, Var::WindEast, t),
+            value_at(&f, Var::WindNorth, t),
+        );
+        assert!(
+            (w_e - east).abs() < 1e-6 && w_n.abs() < 1e-6,
+            "wind at {t} s"
+        );
+    }
+    // The ground roll (E1 to the last sample with weight on a wheel) stays on the runway:
+    // the main wheels, 1.77 m either side of the centreline (commuter.toml), on a 30 m
+    // runway (ICAO Annex 14 Table 3-1: code 3 -- field length 1200-1800 m, as this
+    // engine-out takeoff needs -- letter B, span 15-24 m, the commuter's 19.7 m), so
+    // |runway_y| < 15 - 1.77 = 13.2 m, inside seed 000 Table 12's safe band for E (+-25 m).
+    // (flown: -2.5...5.6 m; the heading-holding task this case had before drifted 31 m by V_R.)
+    let t_lof = last_on_ground(&f, e6);
+    assert!(t_lof > e3 && t_lof < e6, "last on ground at {t_lof} s");
+    let (y0, y1) = range(&f, Var::RunwayY, 0.0, t_lof);
+    assert!(y0 > -13.2 && y1 < 13.2, "runway_y {y0}..{y1} m");
+    // Lift-off within Table 12's safe ground-roll distance N (0...1500 m; flown 1039 m).
+    let x_lof = value_at(&f, Var::RunwayX, t_lof);
+    assert!((0.0..1500.0).contains(&x_lof), "lift-off at {x_lof} m");
+    // Rolling straight on the wet runway the airplane crabs into the wind from the right:
+    // nose right of the runway heading (psi > 0) but not past the relative wind (beta > 0),
+    // from 100 km/h (the wind then blows from ~20 deg off the nose) to V_EF (flown:
+    // psi 6.6...10.7 deg, beta 0.8...12.4 deg).
+    let time = col(&f, Var::Time);
+    let (ias, psi, beta) = (col(&f, Var::Ias), col(&f, Var::Psi), col(&f, Var::Beta));
+    let fast: Vec<usize> = (0..time.len())
+        .filter(|&i| time[i] < e2 && ias[i] >= 100.0 * KMH)
+        .collect();
+    assert!(fast.len() > 100, "{} samples above 100 km/h", fast.len());
+    for &i in &fast {
+        let p = recon::pilot::wrap_angle(psi[i]);
+        assert!(
+            p > 0.0 && beta[i] > 0.0,
+            "t {}: psi {p}, beta {}",
+            time[i],
+            beta[i]
+        );
+    }
+    // P12 has released the brakes by the time the wheels leave the runway.
+    let (_, bl) = range(&f, Var::BrakeLeft, e3 + 0.5, t_lof);
+    let (_, br) = range(&f, Var::BrakeRight, e3 + 0.5, t_lof);
+    assert!(bl < 1e-9 && br < 1e-9, "brakes {bl}, {br} after V_R");
+    // Then the one-engine climb of S2: positive and below the validated one-engine
+    // capability (README: best 2.4 m/s clean; flown ~0.55 m/s), gear up, clear of the runway.
+    let climb_rate = (value_at(&f, Var::RadioAlt, e7) - value_at(&f, Var::RadioAlt, e6 + 10.0))
+        / (e7 - e6 - 10.0);
+    assert!(
+        (0.2..2.4 * 1.1).contains(&climb_rate),
+        "mean climb {climb_rate} m/s"
+    );
+    let (h0, _) = range(&f, Var::RadioAlt, e6, end);
+    assert!(h0 > 8.0, "sank to {h0} m after gear up");
+    let (g0, _) = range(&f, Var::Gear, e6 + 5.0, end);
+    assert!(g0 < 1e-9, "gear up");
+}
+
 #[test]
 fn s6_go_around_in_wind_shear_with_the_left_engine_failing() {
     let (f, s, log) = fly("cases/seed-000/s6-go-around-engine-out/case.toml");

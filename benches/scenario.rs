@@ -1,58 +1,139 @@
 //! Cost of the scenario machinery (events, processes, the silicon pilot) on top of
-//! the bare dynamics: the same number of 100-Hz steps of the commuter, once through
-//! the executor with the S1 scenario (8 events, 15 processes, 5 piloting tasks) and
-//! once as a bare RK4 loop from the same initial state.
+//! the bare dynamics (the scenario issue's speed target: at most 25 % more per
+//! simulated second), measured on the same flight: S1 (8 events, 15 processes, 5
+//! piloting tasks, 7,569 steps of 100 Hz to its stop event) once through
+//! `simulate::run`, and once as a bare RK4 loop that replays, step by step, the
+//! control positions the scenario run commanded (captured beforehand), so that both
+//! fly the same takeoff and climb over the same ground contact and airborne phases.
+//! Both iterations build the model and the initial state (trim); the scenario run
+//! also records its 10 Hz flight and summary, which counts against it here.
 //!
-//! Run: `cargo bench --bench scenario`; it prints `scenario overhead: N %`.
+//! Run: `cargo bench --bench scenario`; besides criterion's two timings it prints
+//! `scenario overhead: N %` from 20 interleaved pairs of runs (median of each).
+//!
+//! Instruction counts (repeatable on a loaded machine): with `RECON_BENCH_ONLY` set the
+//! bench prepares (case, capture) and then flies one flight only, `scenario`, `bare`
+//! (the replay) or `bare_idle` (the old baseline: the initial controls held, i.e. the
+//! airplane standing on the runway at idle for as many steps), or none (`setup`):
+//! `RECON_BENCH_ONLY=bare valgrind --tool=callgrind target/release/deps/scenario-<hash> --bench`
+//! minus the same with `setup` is the flight's count.
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use recon::aircraft::MAX_ENGINES;
 use recon::dynamics::Simulation;
+use recon::dynamics::model::{Controls, Outputs};
 use recon::scenario::Case;
 use recon::simulate;
+use recon::vars::Var;
 use std::path::Path;
 use std::time::Instant;
+
+/// The actuated control positions of every step of the scenario's flight: the case
+/// run with a sample at every step, each sample's controls kept.
+fn captured_controls(case: &Case, u0: &Controls) -> Vec<Controls> {
+    let mut every_step = case.clone();
+    every_step.output_rate_hz = 1.0 / case.dt_s;
+    let mut commands = Vec::new();
+    simulate::run_until(&every_step, |o| {
+        let mut c = *u0;
+        c.elevator = o[Var::Elevator as usize];
+        c.aileron = o[Var::Aileron as usize];
+        c.rudder = o[Var::Rudder as usize];
+        c.flap = o[Var::Flap as usize];
+        c.gear = o[Var::Gear as usize];
+        c.spoiler = o[Var::Spoiler as usize];
+        c.airbrake = o[Var::Airbrake as usize];
+        c.brake_left = o[Var::BrakeLeft as usize];
+        c.brake_right = o[Var::BrakeRight as usize];
+        c.steering = o[Var::Steering as usize];
+        let levers = [Var::Throttle1, Var::Throttle2];
+        for (k, v) in levers.iter().enumerate().take(MAX_ENGINES) {
+            c.throttle[k] = o[*v as usize];
+        }
+        commands.push(c);
+        false
+    })
+    .expect("S1 runs");
+    commands
+}
+
+/// The bare flight: model, initial state, then the captured controls step by step.
+/// Returns all variables at its end.
+fn bare_flight(case: &Case, commands: &[Controls]) -> Outputs {
+    let model = simulate::model_of(case);
+    let (x0, u0, _) = simulate::initial_state(case, &model).expect("initial state");
+    let mut sim = Simulation::new(&model, x0, u0, case.dt_s);
+    for c in commands {
+        if sim.step(c).is_err() {
+            break;
+        }
+    }
+    sim.outputs()
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
 
 fn bench(c: &mut Criterion) {
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/seed-000/s1-normal-takeoff/case.toml");
     let case = Case::load(&path).expect("S1 loads");
     let model = simulate::model_of(&case);
-    let (x0, u0, _) = simulate::initial_state(&case, &model).expect("initial state");
-    let (_, summary, _) = simulate::run(&case).expect("S1 runs");
-    let steps = summary.steps;
+    let (_, u0, _) = simulate::initial_state(&case, &model).expect("initial state");
+    let (flight, summary, _) = simulate::run(&case).expect("S1 runs");
+    let commands = captured_controls(&case, &u0);
+    assert_eq!(commands.len() as u64, summary.steps, "one command per step");
+    // the replay flies the scenario's flight: same end point
+    let end = bare_flight(&case, &commands);
+    let last = flight.rows.last().expect("samples");
+    for v in [Var::RunwayX, Var::RadioAlt, Var::Ias] {
+        let j = flight.vars.iter().position(|x| *x == v).expect("recorded");
+        println!(
+            "{}: scenario {:.3}, bare replay {:.3} (SI)",
+            v.name(),
+            last[j],
+            end[v as usize]
+        );
+    }
+    match std::env::var("RECON_BENCH_ONLY").as_deref() {
+        Ok("setup") => return,
+        Ok("scenario") => {
+            let _ = simulate::run(&case);
+            return;
+        }
+        Ok("bare") => {
+            let _ = bare_flight(&case, &commands);
+            return;
+        }
+        Ok("bare_idle") => {
+            let _ = bare_flight(&case, &vec![u0; commands.len()]);
+            return;
+        }
+        _ => {}
+    }
     c.bench_function("s1_with_scenario", |b| {
         b.iter(|| simulate::run(&case).expect("runs"))
     });
-    c.bench_function("s1_bare_dynamics", |b| {
-        b.iter(|| {
-            let mut sim = Simulation::new(&model, x0, u0, case.dt_s);
-            for _ in 0..steps {
-                if sim.step(&u0).is_err() {
-                    break;
-                }
-            }
-            sim.state
-        })
+    c.bench_function("s1_bare_dynamics_same_flight", |b| {
+        b.iter(|| bare_flight(&case, &commands))
     });
     let reps = 20;
-    let t0 = Instant::now();
+    let (mut with, mut bare) = (Vec::new(), Vec::new());
     for _ in 0..reps {
+        let t0 = Instant::now();
         let _ = simulate::run(&case);
+        with.push(t0.elapsed().as_secs_f64());
+        let t1 = Instant::now();
+        let _ = bare_flight(&case, &commands);
+        bare.push(t1.elapsed().as_secs_f64());
     }
-    let with = t0.elapsed().as_secs_f64() / reps as f64;
-    let t1 = Instant::now();
-    for _ in 0..reps {
-        let mut sim = Simulation::new(&model, x0, u0, case.dt_s);
-        for _ in 0..steps {
-            if sim.step(&u0).is_err() {
-                break;
-            }
-        }
-    }
-    let bare = t1.elapsed().as_secs_f64() / reps as f64;
+    let (with, bare) = (median(with), median(bare));
     println!(
-        "scenario overhead: {:.0} % ({steps} steps: {:.2} ms with the scenario, {:.2} ms bare)",
+        "scenario overhead: {:.1} % ({} steps: {:.2} ms with the scenario, {:.2} ms bare, medians of {reps})",
         100.0 * (with / bare - 1.0),
+        summary.steps,
         with * 1e3,
         bare * 1e3
     );

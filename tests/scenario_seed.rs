@@ -243,20 +243,8 @@ fn s2_continued_takeoff_with_the_left_engine_out() {
     // On the runway until lift-off: within half a 30 m runway (flown: 0.02 m).
     let (y0, y1) = range(&f, Var::RunwayY, 0.0, e5);
     assert!(y0 > -15.0 && y1 < 15.0, "runway_y {y0}..{y1} m");
-    // Climb with positive rate from gear up to 120 m, at a gradient below the validated
-    // one-engine capability (README: best 2.4 m/s, left engine windmilling, clean): flown
-    // 0.6 deg at ~200 km/h, 0.55 m/s.
-    let climb_rate = (value_at(&f, Var::RadioAlt, e7) - value_at(&f, Var::RadioAlt, e6 + 10.0))
-        / (e7 - e6 - 10.0);
-    assert!(
-        (0.2..2.4 * 1.1).contains(&climb_rate),
-        "mean climb {climb_rate} m/s"
-    );
-    let (h0, _) = range(&f, Var::RadioAlt, e6, end);
-    // (flown: 11.4 m at the bottom of the zoom after rotation)
-    assert!(h0 > 8.0, "sank to {h0} m after gear up");
-    let (g0, _) = range(&f, Var::Gear, e6 + 5.0, end);
-    assert!(g0 < 1e-9, "gear up");
+    // (flown: 0.6 deg at ~200 km/h, 0.55 m/s; 11.4 m at the bottom of the zoom after rotation)
+    assert_one_engine_climb(&f, e6, e7, end);
     // Heading held once the engine-out bank is set: drift under 0.1 deg/s from E6 + 20 s
     // to E7 (flown: 0.05 deg/s), bank within 1.5 deg of O3's 12.5 deg (flown 11.1-13.8).
     let (p0, p1) = (
@@ -348,17 +336,23 @@ fn s3_continued_takeoff_on_a_wet_runway_in_a_cross_wind() {
     let (_, bl) = range(&f, Var::BrakeLeft, e3 + 0.5, t_lof);
     let (_, br) = range(&f, Var::BrakeRight, e3 + 0.5, t_lof);
     assert!(bl < 1e-9 && br < 1e-9, "brakes {bl}, {br} after V_R");
-    // Then the one-engine climb of S2: positive and below the validated one-engine
-    // capability (README: best 2.4 m/s clean; flown ~0.55 m/s), gear up, clear of the runway.
-    let climb_rate = (value_at(&f, Var::RadioAlt, e7) - value_at(&f, Var::RadioAlt, e6 + 10.0))
-        / (e7 - e6 - 10.0);
+    // Then the one-engine climb of S2 (flown ~0.55 m/s)
+    assert_one_engine_climb(&f, e6, e7, end);
+}
+
+/// S2's one-engine climb from gear up (E6) to 120 m (E7): a positive rate below the
+/// validated one-engine capability (README: best 2.4 m/s clean, left engine
+/// windmilling, +10 %), never below 8 m after gear up, and the gear up from E6 + 5 s.
+fn assert_one_engine_climb(f: &Flight, e6: f64, e7: f64, end: f64) {
+    let climb_rate =
+        (value_at(f, Var::RadioAlt, e7) - value_at(f, Var::RadioAlt, e6 + 10.0)) / (e7 - e6 - 10.0);
     assert!(
         (0.2..2.4 * 1.1).contains(&climb_rate),
         "mean climb {climb_rate} m/s"
     );
-    let (h0, _) = range(&f, Var::RadioAlt, e6, end);
+    let (h0, _) = range(f, Var::RadioAlt, e6, end);
     assert!(h0 > 8.0, "sank to {h0} m after gear up");
-    let (g0, _) = range(&f, Var::Gear, e6 + 5.0, end);
+    let (g0, _) = range(f, Var::Gear, e6 + 5.0, end);
     assert!(g0 < 1e-9, "gear up");
 }
 

@@ -168,15 +168,21 @@ mod tests {
         (1.0 - 0.2 * (t - start_s)).clamp(0.0, 1.0)
     }
 
+    /// `n` samples at 1 Hz from `first_s` of that gear, recorded as the nearest of
+    /// up / in transit / down (0, 0.5, 1: half resolution 0.25).
+    fn recorded_gear(first_s: f64, n: usize, start_s: f64) -> (Vec<f64>, Vec<f64>) {
+        let times: Vec<f64> = (0..n).map(|k| first_s + k as f64).collect();
+        let values = times
+            .iter()
+            .map(|&t| (gear_at(t, start_s) * 2.0).round() / 2.0)
+            .collect();
+        (times, values)
+    }
+
     #[test]
     fn a_gear_discrete_at_one_hertz_gives_back_its_retraction_within_the_sampling_bound() {
-        // recorded as the nearest of up / in transit / down (0, 0.5, 1: half resolution 0.25)
         let start = 31.24;
-        let times: Vec<f64> = (0..12).map(|k| 28.36 + k as f64).collect();
-        let values: Vec<f64> = times
-            .iter()
-            .map(|&t| (gear_at(t, start) * 2.0).round() / 2.0)
-            .collect();
+        let (times, values) = recorded_gear(28.36, 12, start);
         let m = ramps_at_actuator_rate(&times, &values, 0.25, 0.2);
         assert!(m.inconsistent_at_s.is_empty());
         // the feasible starts are [31.11, 31.61] (worked by hand from the four
@@ -202,12 +208,7 @@ mod tests {
     #[test]
     fn a_retraction_that_began_before_the_first_sample_starts_there() {
         // the window opens at 32.36 s with the gear already 0.22 of the way up
-        let start = 31.24;
-        let times: Vec<f64> = (0..8).map(|k| 32.36 + k as f64).collect();
-        let values: Vec<f64> = times
-            .iter()
-            .map(|&t| (gear_at(t, start) * 2.0).round() / 2.0)
-            .collect();
+        let (times, values) = recorded_gear(32.36, 8, 31.24);
         let m = ramps_at_actuator_rate(&times, &values, 0.25, 0.2);
         assert!(m.inconsistent_at_s.is_empty());
         // the ramp starts at 31.36 s (the middle of [31.11, 31.61]), before the first sample

@@ -2,10 +2,13 @@
 //! ≥ 150 MB/s, ARINC 717 ≥ 100 MB/s, MCAP ≥ 100 MB/s of input, one core).
 //!
 //! The inputs are made from the L410 case: recorded.csv repeated with shifted
-//! times (CSV), the same rows as a multi-chunk zstd MCAP, and an 80 s
-//! synthetic flight exported with the demo layout and tiled (ARINC 717).
+//! times (CSV), the same rows as a multi-chunk zstd MCAP of JSON messages,
+//! the case's ROS 2 CDR log tiled in time (`big_cdr.mcap`), and an 80 s
+//! synthetic flight exported with the demo layout and tiled (ARINC 717, as
+//! 16-bit-aligned words `big.717` and as a packed 12-bit bitstream
+//! `big12.717`).
 //! Size with `RECON_BENCH_MB` (default 200); choose formats with
-//! `RECON_BENCH_ONLY=csv,mcap,arinc717` (default all). With
+//! `RECON_BENCH_ONLY=csv,mcap,cdr,arinc717` (default all). With
 //! `RECON_BENCH_DIR=<dir>` the inputs are written there and kept (reused by
 //! the next run if present), e.g. to profile `recon import` on them.
 //!
@@ -101,7 +104,48 @@ fn big_mcap(dir: &Path) -> PathBuf {
     p
 }
 
+/// The case's ROS 2 CDR log (written by the Python `mcap-ros2-support`
+/// writer) tiled in time: its messages repeated with shifted log times,
+/// zstd chunks of 64 KiB like the JSON file.
+fn big_mcap_cdr(dir: &Path) -> PathBuf {
+    let src = std::fs::read(root().join("cases/l410-approach-crosswind/recorded_ros2.mcap"))
+        .expect("ros2 mcap");
+    let messages: Vec<mcap::Message> = mcap::MessageStream::new(&src)
+        .expect("stream")
+        .collect::<Result<_, _>>()
+        .expect("messages");
+    let bytes_per_copy: usize = messages.iter().map(|m| m.data.len() + 31).sum();
+    // zstd shrinks CDR about 3-fold: aim at the target size of output
+    let copies = (3 * target_bytes() / bytes_per_copy).max(1);
+    let p = dir.join("big_cdr.mcap");
+    let f = std::fs::File::create(&p).expect("create");
+    let mut w = mcap::WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .chunk_size(Some(64 * 1024))
+        .create(std::io::BufWriter::new(f))
+        .expect("writer");
+    let span_ns = 75_125_000_000u64;
+    for k in 0..copies as u64 {
+        for m in &messages {
+            let mut m = m.clone();
+            m.log_time += k * span_ns;
+            m.publish_time += k * span_ns;
+            w.write(&m).expect("write");
+        }
+    }
+    w.finish().expect("finish");
+    p
+}
+
 fn big_arinc(dir: &Path) -> PathBuf {
+    big_arinc_as(dir, WordFormat::Aligned16, "big.717")
+}
+
+fn big_arinc12(dir: &Path) -> PathBuf {
+    big_arinc_as(dir, WordFormat::Packed12, "big12.717")
+}
+
+fn big_arinc_as(dir: &Path, format: WordFormat, name: &str) -> PathBuf {
     let m = map("l410-fdr-717.toml");
     let layout = arinc717::load_layout(&m).expect("layout");
     let resolved = m.resolve().expect("resolve");
@@ -120,13 +164,12 @@ fn big_arinc(dir: &Path) -> PathBuf {
         csv.push('\n');
     }
     let flight = export::read_flight(csv.as_bytes(), Path::new("bench.csv")).expect("flight");
-    let (one, _) =
-        export::export_arinc717(&flight, &m, &layout, WordFormat::Aligned16).expect("export");
+    let (one, _) = export::export_arinc717(&flight, &m, &layout, format).expect("export");
     let mut bytes = Vec::with_capacity(target_bytes() + one.len());
     while bytes.len() < target_bytes() {
         bytes.extend_from_slice(&one);
     }
-    let p = dir.join("big.717");
+    let p = dir.join(name);
     std::fs::write(&p, bytes).expect("write");
     p
 }
@@ -165,12 +208,24 @@ fn bench(c: &mut Criterion) {
             b.iter(|| recording::import(&mcap, &m).expect("mcap import"))
         });
     }
+    if wanted("cdr") {
+        let mcap = input(dir, "big_cdr.mcap", big_mcap_cdr);
+        g.throughput(Throughput::Bytes(size(&mcap)));
+        g.bench_function("mcap_cdr_zstd", |b| {
+            b.iter(|| recording::import(&mcap, &m).expect("mcap import"))
+        });
+    }
     if wanted("arinc717") {
         let raw = input(dir, "big.717", big_arinc);
         let m717 = map("l410-fdr-717.toml");
         g.throughput(Throughput::Bytes(size(&raw)));
         g.bench_function("arinc717_aligned16", |b| {
             b.iter(|| recording::import(&raw, &m717).expect("717 import"))
+        });
+        let raw12 = input(dir, "big12.717", big_arinc12);
+        g.throughput(Throughput::Bytes(size(&raw12)));
+        g.bench_function("arinc717_packed12", |b| {
+            b.iter(|| recording::import(&raw12, &m717).expect("717 import"))
         });
     }
     g.finish();

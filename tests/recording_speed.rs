@@ -47,7 +47,9 @@ fn import_speed() {
         for (name, file, map) in [
             ("csv", "big.csv", "l410-fdr.toml"),
             ("arinc717 aligned16", "big.717", "l410-fdr-717.toml"),
+            ("arinc717 packed12", "big12.717", "l410-fdr-717.toml"),
             ("mcap (json, zstd)", "big.mcap", "l410-fdr.toml"),
+            ("mcap (ros2 cdr, zstd)", "big_cdr.mcap", "l410-fdr.toml"),
         ] {
             let p = dir.join(file);
             if p.exists() {

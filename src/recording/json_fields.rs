@@ -2,21 +2,21 @@
 //! recorded time histories arriving as one small JSON object per message).
 //!
 //! Two readers give the same [`JsonMessage`]:
-//! - [`JsonWant::read`] walks the message once with serde, keeps only the
-//!   wanted keys (a tree built from the map's field paths) and skips every
-//!   other value without building it: no DOM, no allocation for the keys;
+//! - [`JsonWant::read`] scans the message bytes once, keeps only the wanted
+//!   keys (a tree built from the map's field paths) and validates every other
+//!   value while skipping it: no DOM, no allocation, numbers converted by
+//!   serde_json (so rounded as the DOM rounds them);
 //! - [`JsonMessage::from_dom`] looks the paths up in a parsed
 //!   `serde_json::Value` (array indices such as `a[2]` allowed).
 //!
 //! The fast reader declines (returns `None`) whenever its answer could differ
 //! from the DOM's: invalid JSON, a wanted object that is not an object, a
 //! duplicated wanted key, a value that is not a number, string or null, a
-//! stamp it cannot read. The caller then uses the DOM, so results and
+//! wanted string or any key with escapes, nesting deeper than
+//! [`MAX_DEPTH`], a stamp it cannot read. The caller then uses the DOM, so results and
 //! warnings are the same whichever reader ran (tested below).
 
-use serde::de::{self, DeserializeSeed, IgnoredAny, MapAccess, Visitor};
 use std::borrow::Cow;
-use std::fmt;
 
 /// A mapped field's value in one message.
 #[derive(Debug, Clone, PartialEq)]
@@ -114,6 +114,8 @@ impl<'d> JsonMessage<'d> {
 #[derive(Debug, Clone, PartialEq)]
 pub struct JsonWant {
     keys: Vec<(String, WantNode)>,
+    /// Whether a stamp is among the wanted keys, here or below.
+    wants_stamp: bool,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -132,12 +134,16 @@ impl JsonWant {
     /// reader cannot serve them (an array index, a path that is a prefix of
     /// another, too many keys in one object).
     pub fn build(paths: &[(usize, Vec<String>)], stamp: Option<&[String]>) -> Option<JsonWant> {
-        let mut root = JsonWant { keys: Vec::new() };
+        let mut root = JsonWant {
+            keys: Vec::new(),
+            wants_stamp: false,
+        };
         for (j, (_, p)) in paths.iter().enumerate() {
             root.insert(p, WantNode::Field(vec![j]))?;
         }
         if let Some(sp) = stamp {
             root.insert(sp, WantNode::Stamp)?;
+            root.wants_stamp = true;
         }
         root.fits().then_some(root)
     }
@@ -159,7 +165,10 @@ impl JsonWant {
             let node = if rest.is_empty() {
                 leaf
             } else {
-                let mut sub = JsonWant { keys: Vec::new() };
+                let mut sub = JsonWant {
+                    keys: Vec::new(),
+                    wants_stamp: false,
+                };
                 sub.insert(rest, leaf)?;
                 WantNode::Object(sub)
             };
@@ -179,186 +188,392 @@ impl JsonWant {
     /// Reads the wanted fields of one message in one pass, or `None` when
     /// the DOM must decide (see the module doc).
     pub fn read<'d>(&self, data: &'d [u8], paths: usize) -> Option<JsonMessage<'d>> {
-        let mut out = JsonMessage {
-            stamp_s: None,
-            fields: vec![None; paths],
-        };
-        let mut stamp_found = !self.wants_stamp();
-        let mut de = serde_json::Deserializer::from_slice(data);
-        ObjectSeed {
-            want: self,
-            out: &mut out,
-            stamp_found: &mut stamp_found,
-        }
-        .deserialize(&mut de)
-        .ok()?;
-        de.end().ok()?;
-        stamp_found.then_some(out)
+        let mut fields = Vec::new();
+        let stamp_s = self.read_into(data, paths, &mut fields)?;
+        Some(JsonMessage { stamp_s, fields })
     }
 
-    fn wants_stamp(&self) -> bool {
-        self.keys.iter().any(|(_, n)| match n {
-            WantNode::Stamp => true,
-            WantNode::Object(o) => o.wants_stamp(),
-            WantNode::Field(_) => false,
+    /// [`read`](Self::read) into a reused vector of the `paths` fields;
+    /// `Some(stamp)` when it answers.
+    pub fn read_into<'d>(
+        &self,
+        data: &'d [u8],
+        paths: usize,
+        fields: &mut Vec<Option<JsonField<'d>>>,
+    ) -> Option<Option<f64>> {
+        fields.clear();
+        fields.resize(paths, None);
+        let mut sc = Scanner { b: data, i: 0 };
+        sc.ws();
+        let mut stamp = Stamp {
+            wanted: self.wants_stamp,
+            seconds: None,
+        };
+        sc.wanted_object(self, fields, &mut stamp, 0)?;
+        sc.ws();
+        (sc.i == data.len() && (stamp.seconds.is_some() || !stamp.wanted)).then_some(stamp.seconds)
+    }
+}
+
+/// The stamp a message read wants and what was found.
+struct Stamp {
+    wanted: bool,
+    seconds: Option<f64>,
+}
+
+/// Nesting deeper than this declines (serde_json refuses depth 128, and the
+/// scanner must not recurse without bound on any input).
+const MAX_DEPTH: usize = 100;
+
+/// A number token longer than this (without an exponent) is checked for
+/// range like one with an exponent (a long integer can overflow f64).
+const LONG_NUMBER: usize = 300;
+
+/// A number's text and, when its decimal significand (at most 19 digits) is
+/// at most 2^53 and its power of ten at most 22, its value: then both are
+/// exact in binary and one division or multiplication rounds correctly, the
+/// value every correct parser (serde_json's included) gives. Otherwise
+/// serde_json converts the text.
+struct NumberToken<'d> {
+    text: &'d [u8],
+    exact: Option<f64>,
+}
+
+/// 2^53: every integer up to it is exact in an f64.
+const MAX_EXACT_INTEGER: u64 = 1 << 53;
+
+/// The powers of ten exact in an f64.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// The bytes that end a plain run inside a string: `"`, `\`, control
+/// characters (invalid there) and non-ASCII bytes (UTF-8 to validate).
+const STRING_STOP: [bool; 256] = {
+    let mut t = [false; 256];
+    let mut c = 0;
+    while c < 256 {
+        t[c] = c == b'"' as usize || c == b'\\' as usize || c < 0x20 || c >= 0x80;
+        c += 1;
+    }
+    t
+};
+
+/// A strict scanner of one JSON text (RFC 8259 grammar) over the message
+/// bytes: it reads the wanted keys and validates everything it skips, so
+/// that it answers only where serde_json's DOM would give the same. Numbers
+/// are converted by serde_json itself (the DOM's rounding).
+struct Scanner<'d> {
+    b: &'d [u8],
+    i: usize,
+}
+
+impl<'d> Scanner<'d> {
+    fn ws(&mut self) {
+        while let Some(b' ' | b'\n' | b'\r' | b'\t') = self.b.get(self.i) {
+            self.i += 1;
+        }
+    }
+
+    fn peek(&self) -> Option<u8> {
+        self.b.get(self.i).copied()
+    }
+
+    fn eat(&mut self, c: u8) -> Option<()> {
+        (self.peek()? == c).then(|| self.i += 1)
+    }
+
+    /// A string at `"`: its bytes (valid UTF-8) when it holds no escape,
+    /// `Err(())` when it holds valid escapes (the caller decides), `None`
+    /// when invalid (or a `\u` escape, left to serde_json: surrogate rules).
+    fn string(&mut self) -> Option<Result<&'d [u8], ()>> {
+        self.eat(b'"')?;
+        let start = self.i;
+        let mut escaped = false;
+        let mut ascii = true;
+        loop {
+            // the plain run up to the next quote, backslash, control or non-ASCII byte
+            let run = self
+                .b
+                .get(self.i..)?
+                .iter()
+                .position(|&c| STRING_STOP[usize::from(c)])?;
+            self.i += run;
+            match self.b[self.i] {
+                b'"' => break,
+                b'\\' => {
+                    escaped = true;
+                    self.i += 1;
+                    match self.peek()? {
+                        b'"' | b'\\' | b'/' | b'b' | b'f' | b'n' | b'r' | b't' => {}
+                        _ => return None,
+                    }
+                }
+                0..=0x1f => return None,
+                _ => ascii = false,
+            }
+            self.i += 1;
+        }
+        let text = &self.b[start..self.i];
+        self.i += 1;
+        if !ascii {
+            std::str::from_utf8(text).ok()?;
+        }
+        Some(if escaped { Err(()) } else { Ok(text) })
+    }
+
+    /// A number token (grammar checked), with its value when the decimal
+    /// is exact in binary arithmetic (see [`NumberToken`]).
+    fn number_token(&mut self) -> Option<NumberToken<'d>> {
+        let start = self.i;
+        let negative = self.eat(b'-').is_some();
+        // the significant digits as an integer (exact while at most 19)
+        let mut significand = 0u64;
+        let mut digit_count = 0usize;
+        match self.peek()? {
+            b'0' => {
+                self.i += 1;
+                digit_count = 1;
+            }
+            b'1'..=b'9' => digit_count += self.digits(&mut significand),
+            _ => return None,
+        }
+        let mut fraction_digits = 0usize;
+        if self.eat(b'.').is_some() {
+            fraction_digits = self.digits(&mut significand);
+            (fraction_digits > 0).then_some(())?;
+            digit_count += fraction_digits;
+        }
+        let mut exponent: Option<i64> = Some(0);
+        if let Some(b'e' | b'E') = self.peek() {
+            self.i += 1;
+            let minus = match self.peek() {
+                Some(b'-') => {
+                    self.i += 1;
+                    true
+                }
+                Some(b'+') => {
+                    self.i += 1;
+                    false
+                }
+                _ => false,
+            };
+            let rest = self.b.get(self.i..).unwrap_or_default();
+            let n = rest.iter().take_while(|c| c.is_ascii_digit()).count();
+            (n > 0).then_some(())?;
+            exponent = std::str::from_utf8(&rest[..n])
+                .ok()
+                .and_then(|t| t.parse::<i64>().ok())
+                .map(|e| if minus { -e } else { e });
+            self.i += n;
+        }
+        let power = exponent.and_then(|e| e.checked_sub(i64::try_from(fraction_digits).ok()?));
+        let exact = match power {
+            Some(p) if digit_count <= 19 && significand <= MAX_EXACT_INTEGER => {
+                let x = significand as f64;
+                let x = match usize::try_from(p.unsigned_abs())
+                    .ok()
+                    .and_then(|k| POW10.get(k))
+                {
+                    Some(&pow) if p >= 0 => Some(x * pow),
+                    Some(&pow) => Some(x / pow),
+                    None => None,
+                };
+                x.map(|x| if negative { -x } else { x })
+            }
+            _ => None,
+        };
+        Some(NumberToken {
+            text: &self.b[start..self.i],
+            exact,
         })
     }
-}
 
-struct ObjectSeed<'w, 'o, 'd> {
-    want: &'w JsonWant,
-    out: &'o mut JsonMessage<'d>,
-    stamp_found: &'o mut bool,
-}
-
-impl<'de> DeserializeSeed<'de> for ObjectSeed<'_, '_, 'de> {
-    type Value = ();
-    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
-        d.deserialize_map(self)
-    }
-}
-
-impl<'de> Visitor<'de> for ObjectSeed<'_, '_, 'de> {
-    type Value = ();
-    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        f.write_str("an object")
-    }
-    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<(), A::Error> {
-        let mut seen = 0u64;
-        while let Some(key) = map.next_key_seed(KeySeed(self.want))? {
-            let Some(i) = key else {
-                map.next_value::<IgnoredAny>()?;
-                continue;
-            };
-            if seen & (1 << i) != 0 {
-                return Err(de::Error::custom("duplicated key"));
+    /// A run of decimal digits, appended to `significand` (wrapping past 19
+    /// digits); returns how many.
+    fn digits(&mut self, significand: &mut u64) -> usize {
+        let start = self.i;
+        while let Some(&c) = self.b.get(self.i) {
+            let d = c.wrapping_sub(b'0');
+            if d > 9 {
+                break;
             }
-            seen |= 1 << i;
-            match &self.want.keys[i].1 {
+            *significand = significand.wrapping_mul(10).wrapping_add(u64::from(d));
+            self.i += 1;
+        }
+        self.i - start
+    }
+
+    /// A number's value as serde_json reads it (`None`: out of range).
+    fn number(&mut self) -> Option<f64> {
+        let token = self.number_token()?;
+        token
+            .exact
+            .or_else(|| serde_json::from_slice::<f64>(token.text).ok())
+    }
+
+    fn literal(&mut self, word: &[u8]) -> Option<()> {
+        let end = self.i.checked_add(word.len())?;
+        (self.b.get(self.i..end)? == word).then(|| self.i = end)
+    }
+
+    /// Skips one value, validating it.
+    fn skip_value(&mut self, depth: usize) -> Option<()> {
+        match self.peek()? {
+            b'"' => self.string().map(|_| ()),
+            b'{' => {
+                let depth = self.deeper(depth)?;
+                self.members(|s| {
+                    let _escaped_or_not = s.string()?;
+                    s.colon()?;
+                    s.skip_value(depth)
+                })
+            }
+            b'[' => {
+                let depth = self.deeper(depth)?;
+                self.i += 1;
+                self.ws();
+                if self.eat(b']').is_some() {
+                    return Some(());
+                }
+                loop {
+                    self.ws();
+                    self.skip_value(depth)?;
+                    self.ws();
+                    match self.peek()? {
+                        b',' => self.i += 1,
+                        b']' => {
+                            self.i += 1;
+                            return Some(());
+                        }
+                        _ => return None,
+                    }
+                }
+            }
+            b't' => self.literal(b"true"),
+            b'f' => self.literal(b"false"),
+            b'n' => self.literal(b"null"),
+            _ => {
+                let token = self.number_token()?;
+                // only an exponent or a very long number can be out of range
+                if token.exact.is_none()
+                    && (token.text.len() > LONG_NUMBER
+                        || token.text.iter().any(|c| matches!(c, b'e' | b'E')))
+                {
+                    serde_json::from_slice::<f64>(token.text).ok()?;
+                }
+                Some(())
+            }
+        }
+    }
+
+    fn deeper(&self, depth: usize) -> Option<usize> {
+        (depth < MAX_DEPTH).then_some(depth + 1)
+    }
+
+    fn colon(&mut self) -> Option<()> {
+        self.ws();
+        self.eat(b':')?;
+        self.ws();
+        Some(())
+    }
+
+    /// An object at `{`: `member` reads each "key": value (at the key).
+    fn members(&mut self, mut member: impl FnMut(&mut Self) -> Option<()>) -> Option<()> {
+        self.eat(b'{')?;
+        self.ws();
+        if self.eat(b'}').is_some() {
+            return Some(());
+        }
+        loop {
+            self.ws();
+            member(self)?;
+            self.ws();
+            match self.peek()? {
+                b',' => self.i += 1,
+                b'}' => {
+                    self.i += 1;
+                    return Some(());
+                }
+                _ => return None,
+            }
+        }
+    }
+
+    /// An object holding wanted keys (anything else there declines).
+    fn wanted_object(
+        &mut self,
+        want: &JsonWant,
+        fields: &mut [Option<JsonField<'d>>],
+        stamp: &mut Stamp,
+        depth: usize,
+    ) -> Option<()> {
+        let depth = self.deeper(depth)?;
+        let mut seen = 0u64;
+        self.members(|s| {
+            // an escaped key may spell a wanted one: the DOM decides
+            let key = s.string()?.ok()?;
+            s.colon()?;
+            let Some(k) = want.keys.iter().position(|(w, _)| w.as_bytes() == key) else {
+                return s.skip_value(depth);
+            };
+            if seen & (1 << k) != 0 {
+                return None; // duplicated wanted key
+            }
+            seen |= 1 << k;
+            match &want.keys[k].1 {
                 WantNode::Field(js) => {
-                    let v = map.next_value_seed(FieldSeed)?;
+                    let v = s.field()?;
                     for &j in js {
-                        if let Some(slot) = self.out.fields.get_mut(j) {
+                        if let Some(slot) = fields.get_mut(j) {
                             *slot = Some(v.clone());
                         }
                     }
                 }
-                WantNode::Stamp => {
-                    self.out.stamp_s = Some(map.next_value_seed(StampSeed)?);
-                    *self.stamp_found = true;
-                }
-                WantNode::Object(o) => map.next_value_seed(ObjectSeed {
-                    want: o,
-                    out: &mut *self.out,
-                    stamp_found: &mut *self.stamp_found,
-                })?,
+                WantNode::Stamp => stamp.seconds = Some(s.stamp(depth)?),
+                WantNode::Object(o) => s.wanted_object(o, fields, stamp, depth)?,
             }
+            Some(())
+        })
+    }
+
+    /// A wanted value: a number, a plain string or null (anything else declines).
+    fn field(&mut self) -> Option<JsonField<'d>> {
+        match self.peek()? {
+            b'n' => self.literal(b"null").map(|_| JsonField::Null),
+            b'"' => {
+                let text = std::str::from_utf8(self.string()?.ok()?).ok()?;
+                Some(JsonField::Text(Cow::Borrowed(text)))
+            }
+            _ => self.number().map(JsonField::Number),
         }
-        Ok(())
     }
-}
 
-/// A key: its index among the wanted keys, `None` when not wanted.
-struct KeySeed<'w>(&'w JsonWant);
-
-impl<'de> DeserializeSeed<'de> for KeySeed<'_> {
-    type Value = Option<usize>;
-    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<Option<usize>, D::Error> {
-        d.deserialize_str(self)
-    }
-}
-
-impl<'de> Visitor<'de> for KeySeed<'_> {
-    type Value = Option<usize>;
-    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        f.write_str("a key")
-    }
-    fn visit_str<E: de::Error>(self, k: &str) -> Result<Option<usize>, E> {
-        Ok(self.0.keys.iter().position(|(w, _)| w == k))
-    }
-}
-
-/// A wanted value: a number, a string or null (anything else declines).
-struct FieldSeed;
-
-impl<'de> DeserializeSeed<'de> for FieldSeed {
-    type Value = JsonField<'de>;
-    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<JsonField<'de>, D::Error> {
-        d.deserialize_any(self)
-    }
-}
-
-impl<'de> Visitor<'de> for FieldSeed {
-    type Value = JsonField<'de>;
-    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        f.write_str("a number, a string or null")
-    }
-    fn visit_unit<E: de::Error>(self) -> Result<JsonField<'de>, E> {
-        Ok(JsonField::Null)
-    }
-    fn visit_f64<E: de::Error>(self, x: f64) -> Result<JsonField<'de>, E> {
-        Ok(JsonField::Number(x))
-    }
-    fn visit_u64<E: de::Error>(self, x: u64) -> Result<JsonField<'de>, E> {
-        Ok(JsonField::Number(x as f64))
-    }
-    fn visit_i64<E: de::Error>(self, x: i64) -> Result<JsonField<'de>, E> {
-        Ok(JsonField::Number(x as f64))
-    }
-    fn visit_borrowed_str<E: de::Error>(self, s: &'de str) -> Result<JsonField<'de>, E> {
-        Ok(JsonField::Text(Cow::Borrowed(s)))
-    }
-    fn visit_str<E: de::Error>(self, s: &str) -> Result<JsonField<'de>, E> {
-        Ok(JsonField::Text(Cow::Owned(s.to_string())))
-    }
-}
-
-/// A stamp (see [`json_stamp`]); declines on anything the DOM reader would
-/// read differently (a part that is not a number, a duplicated part).
-struct StampSeed;
-
-impl<'de> DeserializeSeed<'de> for StampSeed {
-    type Value = f64;
-    fn deserialize<D: de::Deserializer<'de>>(self, d: D) -> Result<f64, D::Error> {
-        d.deserialize_any(self)
-    }
-}
-
-impl<'de> Visitor<'de> for StampSeed {
-    type Value = f64;
-    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        f.write_str("seconds or {sec, nanosec}")
-    }
-    fn visit_f64<E: de::Error>(self, x: f64) -> Result<f64, E> {
-        Ok(x)
-    }
-    fn visit_u64<E: de::Error>(self, x: u64) -> Result<f64, E> {
-        Ok(x as f64)
-    }
-    fn visit_i64<E: de::Error>(self, x: i64) -> Result<f64, E> {
-        Ok(x as f64)
-    }
-    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<f64, A::Error> {
+    /// A stamp (see [`json_stamp`]): seconds or an object of number parts;
+    /// declines where the DOM reader could read it differently (a part that
+    /// is not a number, a duplicated part).
+    fn stamp(&mut self, depth: usize) -> Option<f64> {
+        if self.peek()? != b'{' {
+            return self.number();
+        }
+        let depth = self.deeper(depth)?;
         const PARTS: [&str; 4] = ["sec", "secs", "nanosec", "nsec"];
         let mut parts: [Option<f64>; 4] = [None; 4];
-        while let Some(key) = map.next_key::<Cow<'de, str>>()? {
-            match PARTS.iter().position(|p| *p == key) {
-                Some(i) if parts[i].is_some() => {
-                    return Err(de::Error::custom("duplicated stamp part"));
+        self.members(|s| {
+            let key = s.string()?.ok()?;
+            s.colon()?;
+            match PARTS.iter().position(|p| p.as_bytes() == key) {
+                Some(i) if parts[i].is_some() => None,
+                Some(i) => {
+                    parts[i] = Some(s.number()?);
+                    Some(())
                 }
-                Some(i) => match map.next_value_seed(FieldSeed)? {
-                    JsonField::Number(x) => parts[i] = Some(x),
-                    _ => return Err(de::Error::custom("stamp part is not a number")),
-                },
-                None => {
-                    map.next_value::<IgnoredAny>()?;
-                }
+                None => s.skip_value(depth),
             }
-        }
-        let sec = parts[0]
-            .or(parts[1])
-            .ok_or_else(|| de::Error::custom("no sec"))?;
-        Ok(sec + parts[2].or(parts[3]).unwrap_or(0.0) * 1e-9)
+        })?;
+        let sec = parts[0].or(parts[1])?;
+        Some(sec + parts[2].or(parts[3]).unwrap_or(0.0) * 1e-9)
     }
 }
 
@@ -452,5 +667,156 @@ mod tests {
         let refs: Vec<&str> = many.iter().map(String::as_str).collect();
         assert!(JsonWant::build(&paths(&refs), None).is_none());
         assert!(JsonWant::build(&paths(&refs[..64]), None).is_some());
+    }
+
+    /// A JSON value from a small grammar over the wanted names and others,
+    /// with the number forms, escapes and nesting the scanner must judge.
+    fn arb_json() -> impl proptest::strategy::Strategy<Value = String> {
+        use proptest::prelude::*;
+        let key = prop_oneof![
+            Just("\"pose\"".to_string()),
+            Just("\"alt\"".to_string()),
+            Just("\"ias\"".to_string()),
+            Just("\"mode\"".to_string()),
+            Just("\"header\"".to_string()),
+            Just("\"stamp\"".to_string()),
+            Just("\"sec\"".to_string()),
+            Just("\"nanosec\"".to_string()),
+            Just("\"nsec\"".to_string()),
+            Just("\"x\"".to_string()),
+            Just("\"a\\nb\"".to_string()),
+            Just("\"p\\u006fse\"".to_string()),
+            Just("\"h\u{e9}\"".to_string()),
+        ];
+        let number = prop_oneof![
+            any::<f64>().prop_map(|x| format!("{x:?}")),
+            any::<f64>().prop_map(|x| format!("{x:e}")),
+            any::<i64>().prop_map(|x| x.to_string()),
+            any::<u64>().prop_map(|x| x.to_string()),
+            (any::<u32>(), 0u32..400).prop_map(|(m, e)| format!("{m}.5E-{e}")),
+            (any::<u32>(), 0u32..400).prop_map(|(m, e)| format!("-{m}e+{e}")),
+            Just("-0".to_string()),
+            Just("01".to_string()),
+            Just("1.".to_string()),
+            Just("-".to_string()),
+            Just("1".repeat(320)),
+        ];
+        let leaf = prop_oneof![
+            number,
+            Just("null".to_string()),
+            Just("true".to_string()),
+            Just("fals".to_string()),
+            Just("\"AIR\"".to_string()),
+            Just("\"tab\\tq\\\"\"".to_string()),
+            Just("\"\\u00e9\"".to_string()),
+            Just("\"caf\u{e9}\"".to_string()),
+        ];
+        let ws = prop_oneof![Just(""), Just(" "), Just("\n\t "), Just("\r")];
+        leaf.prop_recursive(4, 40, 6, move |inner| {
+            let member = (key.clone(), ws.clone(), inner.clone())
+                .prop_map(|(k, w, v)| format!("{w}{k}{w}:{w}{v}{w}"));
+            prop_oneof![
+                proptest::collection::vec(member, 0..6)
+                    .prop_map(|m| format!("{{{}}}", m.join(","))),
+                proptest::collection::vec(inner, 0..4).prop_map(|v| format!("[{}]", v.join(","))),
+            ]
+        })
+    }
+
+    /// Whatever the bytes (valid or not, cut or flipped), the fast reader
+    /// answers only what the DOM gives; and it does answer many intact
+    /// messages (deterministic runner: the counts are reproducible).
+    #[test]
+    fn fast_reader_never_disagrees_with_the_dom() {
+        use proptest::prelude::*;
+        use proptest::strategy::ValueTree;
+        use proptest::test_runner::TestRunner;
+        // messages: an object of members drawn from the grammar, the wanted
+        // keys among them; some cut short or with a flipped bit
+        let message = (
+            proptest::collection::vec(
+                (
+                    prop_oneof![
+                        Just("pose"),
+                        Just("mode"),
+                        Just("x"),
+                        Just("header"),
+                        Just("other")
+                    ],
+                    arb_json(),
+                ),
+                0..6,
+            ),
+            proptest::option::weighted(0.2, 0usize..200),
+            proptest::option::weighted(0.2, (0usize..200, 0u8..8)),
+        );
+        let p = paths(&["pose.alt", "pose.ias", "mode", "x", "pose.alt"]);
+        let stamp: Vec<String> = vec!["header".into(), "stamp".into()];
+        let mut runner = TestRunner::deterministic();
+        let (mut intact, mut answered, mut numbers) = (0, 0, 0);
+        for _ in 0..6000 {
+            let (members, cut, flip) = message.new_tree(&mut runner).expect("tree").current();
+            let body: Vec<String> = members
+                .iter()
+                .map(|(k, v)| format!("\"{k}\":{v}"))
+                .collect();
+            let mut bytes = format!("{{{}}}", body.join(",")).into_bytes();
+            let damaged = cut.is_some() || flip.is_some();
+            if let Some(c) = cut {
+                bytes.truncate(c.min(bytes.len()));
+            }
+            if let Some((at, bit)) = flip
+                && let Some(b) = bytes.get_mut(at)
+            {
+                *b ^= 1 << bit;
+            }
+            let dom: Option<serde_json::Value> = serde_json::from_slice(&bytes).ok();
+            for st in [None, Some(stamp.as_slice())] {
+                let want = JsonWant::build(&p, st).expect("plain paths build");
+                let fast = want.read(&bytes, p.len());
+                if !damaged && st.is_none() {
+                    intact += 1;
+                    answered += usize::from(fast.is_some());
+                }
+                if let Some(f) = fast {
+                    let text = String::from_utf8_lossy(&bytes);
+                    let dom = dom.as_ref().unwrap_or_else(|| panic!("DOM refuses {text}"));
+                    let slow = JsonMessage::from_dom(dom, &p, st);
+                    // Debug tells -0.0 from 0.0 (== would not)
+                    assert_eq!(format!("{f:?}"), format!("{slow:?}"), "{text}");
+                    numbers += f
+                        .fields
+                        .iter()
+                        .filter(|x| matches!(x, Some(JsonField::Number(_))))
+                        .count();
+                }
+            }
+        }
+        // (most intact ones decline for a reason: a repeated wanted key, a
+        // wanted object that is not one, a wanted value that is an array)
+        assert!(
+            answered * 8 > intact,
+            "answered {answered} of {intact} intact messages"
+        );
+        assert!(numbers > 1000, "{numbers} numbers compared");
+    }
+
+    #[test]
+    fn fast_reader_answers_the_exporters_messages_and_deep_nesting_declines() {
+        // the shape recon's MCAP writer produces: the reader must answer it
+        let p = paths(&["computed_airspeed_kt", "mach"]);
+        let text = r#"{"computed_airspeed_kt":98.12345678901234,"mach":0.15000000000000002,"stamp":{"nanosec":125000000,"sec":1234}}"#;
+        let want = JsonWant::build(&p, None).expect("builds");
+        let m = want.read(text.as_bytes(), 2).expect("answers");
+        assert_eq!(m.fields[0], Some(JsonField::Number(98.12345678901234)));
+        assert_eq!(m.fields[1], Some(JsonField::Number(0.15000000000000002)));
+        let stamp: Vec<String> = vec!["stamp".into()];
+        let want = JsonWant::build(&p, Some(&stamp)).expect("builds");
+        let m = want.read(text.as_bytes(), 2).expect("answers");
+        assert_eq!(m.stamp_s, Some(1234.125));
+        // 10 000 nested arrays: declined (no stack overflow), as serde refuses them
+        let deep = format!(r#"{{"x":{}1{}}}"#, "[".repeat(10_000), "]".repeat(10_000));
+        assert!(serde_json::from_str::<serde_json::Value>(&deep).is_err());
+        assert!(want.read(deep.as_bytes(), 2).is_none());
     }
 }

@@ -81,13 +81,35 @@ struct ChanRec {
     decoder: Option<Decoder>,
 }
 
+/// Hashes a channel id with one multiplication: the lookup runs once per
+/// message, and SipHash's flood resistance buys nothing for at most 65 536
+/// distinct 16-bit ids.
+#[derive(Default)]
+struct IdHasher(u64);
+
+impl std::hash::Hasher for IdHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u16(u16::from(b) ^ (self.0 as u16).rotate_left(8));
+        }
+    }
+    fn write_u16(&mut self, id: u16) {
+        self.0 = (self.0 ^ u64::from(id)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    }
+}
+
+type ChanMap = HashMap<u16, ChanRec, std::hash::BuildHasherDefault<IdHasher>>;
+
 struct State {
     opts: McapOptions,
     resolved: Vec<ResolvedChannel>,
     by_topic: HashMap<String, Vec<usize>>,
     channels: Vec<Channel>,
     schemas: HashMap<u16, SchemaRec>,
-    chans: HashMap<u16, ChanRec>,
+    chans: ChanMap,
     warnings: Warnings,
     messages: u64,
     /// Per channel: messages that lacked the field (e.g. a short dynamic
@@ -240,13 +262,16 @@ impl State {
         }
     }
 
-    fn message(
+    /// Stores the samples of one message; `fields` is a reused buffer for
+    /// the JSON reader (no allocation per message).
+    fn message<'d>(
         &mut self,
         chan_id: u16,
         log_time: u64,
         publish_time: u64,
-        data: &[u8],
+        data: &'d [u8],
         offset: u64,
+        fields: &mut Vec<Option<JsonField<'d>>>,
     ) {
         let Some(ch) = self.chans.get(&chan_id) else {
             self.warnings.push(
@@ -296,10 +321,13 @@ impl State {
                 // allow it; the DOM when the fast reader declines (anything
                 // unusual: invalid JSON, a non-object where keys are wanted,
                 // a duplicated key, a value that is no number, string or null)
-                let quick = fast.as_ref().and_then(|w| w.read(data, paths.len()));
+                let quick = fast
+                    .as_ref()
+                    .and_then(|w| w.read_into(data, paths.len(), fields));
                 let dom: serde_json::Value;
-                let message = match quick {
-                    Some(m) => m,
+                let from_dom: JsonMessage;
+                let (stamp_s, found) = match quick {
+                    Some(stamp_s) => (stamp_s, &fields[..]),
                     None => {
                         dom = match serde_json::from_slice(data) {
                             Ok(v) => v,
@@ -310,17 +338,18 @@ impl State {
                                 return;
                             }
                         };
-                        JsonMessage::from_dom(&dom, paths, stamp.as_deref())
+                        from_dom = JsonMessage::from_dom(&dom, paths, stamp.as_deref());
+                        (from_dom.stamp_s, &from_dom.fields[..])
                     }
                 };
                 if stamp.is_some() {
-                    match message.stamp_s {
+                    match stamp_s {
                         Some(t) => time = t,
                         None => problems
                             .push("no stamp {sec, nanosec} in the message; log time used".into()),
                     }
                 }
-                for ((k, p), field) in paths.iter().zip(&message.fields) {
+                for ((k, p), field) in paths.iter().zip(found) {
                     let rc = &self.resolved[*k];
                     let (number, text) = match field {
                         None => {
@@ -445,6 +474,7 @@ impl State {
                     header.publish_time,
                     &data,
                     offset,
+                    &mut Vec::new(),
                 );
             }
             Record::Chunk { header, data } if !in_chunk => {
@@ -555,6 +585,7 @@ impl State {
     /// Reads the records of a decompressed chunk (messages located at the chunk's offset).
     fn records_in(&mut self, records: &[u8], offset: u64) {
         let mut pos = 0usize;
+        let mut fields = Vec::new();
         while pos < records.len() {
             let (op, range) = match record_at(records, pos) {
                 Ok(r) => r,
@@ -571,7 +602,7 @@ impl State {
                 message_fields(op, &records[range.clone()])
             {
                 // the common record, read here without building a Record
-                self.message(chan, log_time, publish_time, data, offset);
+                self.message(chan, log_time, publish_time, data, offset, &mut fields);
                 continue;
             }
             match parse(op, &records[range]) {
@@ -1005,7 +1036,7 @@ pub fn import_reader_stats<R: Read + Seek>(
         by_topic,
         channels,
         schemas: HashMap::new(),
-        chans: HashMap::new(),
+        chans: ChanMap::default(),
         warnings: Warnings::new(path),
         messages: 0,
         missing: HashMap::new(),

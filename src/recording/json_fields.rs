@@ -669,6 +669,51 @@ mod tests {
         assert!(JsonWant::build(&paths(&refs[..64]), None).is_some());
     }
 
+    /// A JSON number token, valid or not: shortest round-trip decimals of
+    /// every magnitude (15-17 digits), decimals of 1-19 digits with the
+    /// point anywhere, integers beyond 2^53 and u64, exponents past f64.
+    fn arb_number() -> impl proptest::strategy::Strategy<Value = String> {
+        use proptest::prelude::*;
+        prop_oneof![
+            (-1e6f64..1e6).prop_map(|x| format!("{x}")),
+            (any::<i64>(), 0usize..25).prop_map(|(m, k)| {
+                let digits = m.unsigned_abs().to_string();
+                let k = k.min(digits.len());
+                let (a, b) = digits.split_at(digits.len() - k);
+                let a = if a.is_empty() { "0" } else { a };
+                let sign = if m < 0 { "-" } else { "" };
+                if b.is_empty() {
+                    format!("{sign}{a}")
+                } else {
+                    format!("{sign}{a}.{b}")
+                }
+            }),
+            any::<f64>().prop_map(|x| format!("{x:?}")),
+            any::<f64>().prop_map(|x| format!("{x:e}")),
+            any::<i64>().prop_map(|x| x.to_string()),
+            any::<u64>().prop_map(|x| x.to_string()),
+            (any::<u32>(), 0u32..400).prop_map(|(m, e)| format!("{m}.5E-{e}")),
+            (any::<u32>(), 0u32..400).prop_map(|(m, e)| format!("-{m}e+{e}")),
+            Just("-0".to_string()),
+            Just("-0.0".to_string()),
+            Just("01".to_string()),
+            Just("1.".to_string()),
+            Just("-".to_string()),
+            Just("1".repeat(320)),
+        ]
+    }
+
+    /// A value where a field is wanted: mostly what the fast reader takes.
+    fn arb_wanted_value() -> impl proptest::strategy::Strategy<Value = String> {
+        use proptest::prelude::*;
+        prop_oneof![
+            4 => arb_number(),
+            1 => Just("null".to_string()),
+            1 => Just("\"AIR\"".to_string()),
+            1 => arb_json(),
+        ]
+    }
+
     /// A JSON value from a small grammar over the wanted names and others,
     /// with the number forms, escapes and nesting the scanner must judge.
     fn arb_json() -> impl proptest::strategy::Strategy<Value = String> {
@@ -688,19 +733,7 @@ mod tests {
             Just("\"p\\u006fse\"".to_string()),
             Just("\"h\u{e9}\"".to_string()),
         ];
-        let number = prop_oneof![
-            any::<f64>().prop_map(|x| format!("{x:?}")),
-            any::<f64>().prop_map(|x| format!("{x:e}")),
-            any::<i64>().prop_map(|x| x.to_string()),
-            any::<u64>().prop_map(|x| x.to_string()),
-            (any::<u32>(), 0u32..400).prop_map(|(m, e)| format!("{m}.5E-{e}")),
-            (any::<u32>(), 0u32..400).prop_map(|(m, e)| format!("-{m}e+{e}")),
-            Just("-0".to_string()),
-            Just("01".to_string()),
-            Just("1.".to_string()),
-            Just("-".to_string()),
-            Just("1".repeat(320)),
-        ];
+        let number = arb_number();
         let leaf = prop_oneof![
             number,
             Just("null".to_string()),
@@ -734,19 +767,26 @@ mod tests {
         // messages: an object of members drawn from the grammar, the wanted
         // keys among them; some cut short or with a flipped bit
         let message = (
-            proptest::collection::vec(
-                (
-                    prop_oneof![
-                        Just("pose"),
-                        Just("mode"),
-                        Just("x"),
-                        Just("header"),
-                        Just("other")
-                    ],
-                    arb_json(),
-                ),
-                0..6,
-            ),
+            (
+                proptest::option::weighted(0.8, (arb_number(), arb_wanted_value())),
+                proptest::option::weighted(0.8, arb_number()),
+                proptest::option::of(arb_wanted_value()),
+                proptest::option::of(arb_json()),
+                proptest::collection::vec(arb_json(), 0..3),
+            )
+                .prop_map(|(pose, x, mode, header, others)| {
+                    let mut m: Vec<(&str, String)> = Vec::new();
+                    if let Some((alt, ias)) = pose {
+                        m.push(("pose", format!(r#"{{"alt":{alt},"ias":{ias}}}"#)));
+                    }
+                    m.extend(x.map(|x| ("x", x)));
+                    m.extend(mode.map(|v| ("mode", v)));
+                    m.extend(header.map(|v| ("header", v)));
+                    for (k, v) in others.into_iter().enumerate() {
+                        m.insert(k.min(m.len()), ("other", v));
+                    }
+                    m
+                }),
             proptest::option::weighted(0.2, 0usize..200),
             proptest::option::weighted(0.2, (0usize..200, 0u8..8)),
         );
@@ -798,7 +838,7 @@ mod tests {
             answered * 8 > intact,
             "answered {answered} of {intact} intact messages"
         );
-        assert!(numbers > 1000, "{numbers} numbers compared");
+        assert!(numbers > 2000, "{numbers} numbers compared");
     }
 
     #[test]

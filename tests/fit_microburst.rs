@@ -142,7 +142,7 @@ fn fit_recovers_the_microburst_and_the_offsets_and_s0_flies_the_fit() {
     assert!(
         r.diagnostics
             .iter()
-            .any(|d| d.starts_with("gear: a discrete record")),
+            .any(|d| d.starts_with("gear: recorded in steps of 50 % of its travel")),
         "{:?}",
         r.diagnostics
     );

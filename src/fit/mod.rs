@@ -1253,11 +1253,11 @@ fn build(
         {
             let rate = limit.rates[RateClass::Normal as usize];
             let motion = actuator::ramps_at_actuator_rate(&times, &values, 0.5 * step, rate);
-            let rebuilt = values.windows(2).filter(|w| w[0] != w[1]).count() > 0;
-            if rebuilt {
+            if values.windows(2).any(|w| w[0] != w[1]) {
                 drive_notes.push(if motion.inconsistent_at_s.is_empty() {
                     format!(
-                        "{var}: a discrete record; its transitions are flown as the actuator's ramps at its normal rate ({rate:.3} /s), each within half a recorded step of every sample"
+                        "{var}: recorded in steps of {:.0} % of its travel; its transitions are flown as the actuator's ramps at its normal rate ({rate:.3} /s), each within half a step of every sample",
+                        100.0 * step / (limit.max - limit.min)
                     )
                 } else {
                     format!(
@@ -1622,7 +1622,7 @@ fn window_samples(ch: &crate::recording::Channel, t0: f64, t1: f64) -> (Vec<f64>
 /// would jump whenever a parameter moved the crossing across it).
 fn output_between(var: Var, a: f64, b: f64, f: f64) -> f64 {
     if matches!(var, Var::Psi | Var::Track) {
-        a + crate::pilot::wrap_angle(b - a) * f
+        crate::recording::recording::interpolate_angle(a, b, f)
     } else {
         a + (b - a) * f
     }

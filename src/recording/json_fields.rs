@@ -432,24 +432,7 @@ impl<'d> Scanner<'d> {
             }
             b'[' => {
                 let depth = self.deeper(depth)?;
-                self.i += 1;
-                self.ws();
-                if self.eat(b']').is_some() {
-                    return Some(());
-                }
-                loop {
-                    self.ws();
-                    self.skip_value(depth)?;
-                    self.ws();
-                    match self.peek()? {
-                        b',' => self.i += 1,
-                        b']' => {
-                            self.i += 1;
-                            return Some(());
-                        }
-                        _ => return None,
-                    }
-                }
+                self.sequence(b'[', b']', |s| s.skip_value(depth))
             }
             b't' => self.literal(b"true"),
             b'f' => self.literal(b"false"),
@@ -480,19 +463,30 @@ impl<'d> Scanner<'d> {
     }
 
     /// An object at `{`: `member` reads each "key": value (at the key).
-    fn members(&mut self, mut member: impl FnMut(&mut Self) -> Option<()>) -> Option<()> {
-        self.eat(b'{')?;
+    fn members(&mut self, member: impl FnMut(&mut Self) -> Option<()>) -> Option<()> {
+        self.sequence(b'{', b'}', member)
+    }
+
+    /// `open` item (`,` item)* `close`, or `open` `close`; `item` reads one
+    /// element (an array's value, an object's member).
+    fn sequence(
+        &mut self,
+        open: u8,
+        close: u8,
+        mut item: impl FnMut(&mut Self) -> Option<()>,
+    ) -> Option<()> {
+        self.eat(open)?;
         self.ws();
-        if self.eat(b'}').is_some() {
+        if self.eat(close).is_some() {
             return Some(());
         }
         loop {
             self.ws();
-            member(self)?;
+            item(self)?;
             self.ws();
             match self.peek()? {
                 b',' => self.i += 1,
-                b'}' => {
+                c if c == close => {
                     self.i += 1;
                     return Some(());
                 }

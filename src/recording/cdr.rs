@@ -10,6 +10,7 @@
 //! sequence count larger than the bytes left is refused before allocating.
 
 use super::ros2msg::{ArrayKind, FieldType, MsgSchema, Prim, Step};
+use std::collections::HashMap;
 
 /// A decoded value.
 #[derive(Debug, Clone, PartialEq)]
@@ -66,6 +67,37 @@ struct Reader<'a> {
 }
 
 impl<'a> Reader<'a> {
+    /// A reader after the 4-byte encapsulation header, or why the header is wrong.
+    fn open(data: &'a [u8]) -> Result<Reader<'a>, CdrError> {
+        if data.len() < 4 {
+            return Err(CdrError {
+                offset: 0,
+                message: format!(
+                    "expected a 4-byte encapsulation header, found {} bytes",
+                    data.len()
+                ),
+            });
+        }
+        let little = match (data[0], data[1]) {
+            (0, 1) => true,
+            (0, 0) => false,
+            (a, b) => {
+                return Err(CdrError {
+                    offset: 0,
+                    message: format!(
+                        "encapsulation {a:02x} {b:02x} is not plain CDR (expected 00 01 little-endian or 00 00 big-endian)"
+                    ),
+                });
+            }
+        };
+        Ok(Reader {
+            buf: data,
+            pos: 4,
+            origin: 4,
+            little,
+        })
+    }
+
     fn err(&self, message: impl Into<String>) -> CdrError {
         CdrError {
             offset: self.pos,
@@ -154,50 +186,129 @@ impl<'a> Reader<'a> {
         })
     }
 
-    fn one(&mut self, schema: &MsgSchema, ty: &FieldType, depth: usize) -> Result<Value, CdrError> {
-        match ty {
-            FieldType::Prim(p) => self.prim(*p),
-            FieldType::Msg(name) => {
-                if depth > 64 {
-                    return Err(self.err("types nested deeper than 64"));
-                }
-                let def = schema
-                    .def(name)
-                    .ok_or_else(|| self.err(format!("type '{name}' not in the schema")))?;
-                let mut fields = Vec::with_capacity(def.fields.len());
-                for f in &def.fields {
-                    let v = match f.array {
-                        ArrayKind::Single => self.one(schema, &f.ty, depth + 1)?,
-                        ArrayKind::Fixed(n) => self.many(schema, &f.ty, n, depth)?,
-                        ArrayKind::Bounded(max) => {
-                            let n = self.u32("sequence length")? as usize;
-                            if n > max {
-                                return Err(self.err(format!(
-                                    "sequence '{}' has {n} elements, more than its bound {max}",
-                                    f.name
-                                )));
-                            }
-                            self.many(schema, &f.ty, n, depth)?
-                        }
-                        ArrayKind::Unbounded => {
-                            let n = self.u32("sequence length")? as usize;
-                            self.many(schema, &f.ty, n, depth)?
-                        }
-                    };
-                    fields.push(v);
-                }
-                Ok(Value::Struct(fields))
+    /// Passes over `n` primitives without decoding them: the same bounds checks,
+    /// errors and final position as reading them one by one.
+    fn skip_prims(&mut self, p: Prim, n: usize) -> Result<(), CdrError> {
+        let Some((size, what)) = fixed_size(p) else {
+            for _ in 0..n {
+                let (len, what) = match p {
+                    Prim::WString => (self.u32("wstring length")? as usize, "wstring"),
+                    _ => (self.u32("string length")? as usize, "string"),
+                };
+                let bytes = if p == Prim::WString {
+                    len.saturating_mul(4)
+                } else {
+                    len
+                };
+                self.take(bytes, what)?;
             }
+            return Ok(());
+        };
+        if n == 0 {
+            return Ok(());
         }
+        if size > 1 {
+            // every element after the first is aligned too: size = alignment ≤ 8
+            self.align(size);
+        }
+        let left = self.buf.len().saturating_sub(self.pos);
+        if left / size >= n {
+            self.pos += n * size;
+            return Ok(());
+        }
+        self.pos += (left / size) * size;
+        self.take(size, what).map(|_| ())
     }
 
-    fn many(
+    /// Reads one value of type `ty`: builds it (`Want::Build`), passes over it
+    /// (`Want::Skip`), or walks it for the selector's node, storing the values of
+    /// the paths that end there or below.
+    fn read(
         &mut self,
-        schema: &MsgSchema,
-        ty: &FieldType,
+        sel: &Selector,
+        ty: &Ty,
+        depth: usize,
+        want: Want,
+        out: &mut [Option<Value>],
+    ) -> Result<Option<Value>, CdrError> {
+        if let Want::Node(k) = want
+            && sel.nodes[k].ends_here()
+        {
+            let v = self.read(sel, ty, depth, Want::Build, out)?;
+            sel.nodes[k].store(v, out);
+            return Ok(None);
+        }
+        let i = match ty {
+            Ty::Prim(p) => {
+                if want == Want::Build {
+                    return Ok(Some(self.prim(*p)?));
+                }
+                self.skip_prims(*p, 1)?;
+                return Ok(None);
+            }
+            Ty::Msg(i) => *i,
+            Ty::Missing(name) => {
+                if depth > MAX_DEPTH {
+                    return Err(self.err("types nested deeper than 64"));
+                }
+                return Err(self.err(format!("type '{name}' not in the schema")));
+            }
+        };
+        if depth > MAX_DEPTH {
+            return Err(self.err("types nested deeper than 64"));
+        }
+        let def = &sel.types[i];
+        let mut fields = Vec::new();
+        if want == Want::Build {
+            fields.reserve_exact(def.len());
+        }
+        for (j, f) in def.iter().enumerate() {
+            let inner = match want {
+                Want::Node(k) => sel.nodes[k]
+                    .child(Step::Field(j))
+                    .map_or(Want::Skip, Want::Node),
+                other => other,
+            };
+            let v = match f.array {
+                ArrayKind::Single => self.read(sel, &f.ty, depth + 1, inner, out)?,
+                ArrayKind::Fixed(n) => self.read_n(sel, &f.ty, n, depth, inner, out)?,
+                ArrayKind::Bounded(max) => {
+                    let n = self.u32("sequence length")? as usize;
+                    if n > max {
+                        return Err(self.err(format!(
+                            "sequence '{}' has {n} elements, more than its bound {max}",
+                            f.name
+                        )));
+                    }
+                    self.read_n(sel, &f.ty, n, depth, inner, out)?
+                }
+                ArrayKind::Unbounded => {
+                    let n = self.u32("sequence length")? as usize;
+                    self.read_n(sel, &f.ty, n, depth, inner, out)?
+                }
+            };
+            fields.extend(v);
+        }
+        Ok((want == Want::Build).then_some(Value::Struct(fields)))
+    }
+
+    /// Reads an array of `n` values of type `ty`, as [`Reader::read`] does one.
+    fn read_n(
+        &mut self,
+        sel: &Selector,
+        ty: &Ty,
         n: usize,
         depth: usize,
-    ) -> Result<Value, CdrError> {
+        want: Want,
+        out: &mut [Option<Value>],
+    ) -> Result<Option<Value>, CdrError> {
+        if let Want::Node(k) = want
+            && sel.nodes[k].ends_here()
+        {
+            let v = self.read_n(sel, ty, n, depth, Want::Build, out)?;
+            sel.nodes[k].store(v, out);
+            return Ok(None);
+        }
         // every element takes at least one byte: refuse counts past the end
         let left = self.buf.len().saturating_sub(self.pos);
         if n > left {
@@ -205,44 +316,224 @@ impl<'a> Reader<'a> {
                 "array of {n} elements, but only {left} bytes are left"
             )));
         }
-        let mut xs = Vec::with_capacity(n);
-        for _ in 0..n {
-            xs.push(self.one(schema, ty, depth + 1)?);
+        match (want, ty) {
+            (Want::Build, _) => {
+                let mut xs = Vec::with_capacity(n);
+                for _ in 0..n {
+                    xs.extend(self.read(sel, ty, depth + 1, Want::Build, out)?);
+                }
+                Ok(Some(Value::Array(xs)))
+            }
+            (Want::Skip, Ty::Prim(p)) => {
+                self.skip_prims(*p, n)?;
+                Ok(None)
+            }
+            (Want::Skip, _) => {
+                for _ in 0..n {
+                    self.read(sel, ty, depth + 1, Want::Skip, out)?;
+                }
+                Ok(None)
+            }
+            (Want::Node(k), _) => {
+                for e in 0..n {
+                    let inner = sel.nodes[k]
+                        .child(Step::Index(e))
+                        .map_or(Want::Skip, Want::Node);
+                    self.read(sel, ty, depth + 1, inner, out)?;
+                }
+                Ok(None)
+            }
         }
-        Ok(Value::Array(xs))
+    }
+}
+
+/// Nesting (types and arrays) refused beyond this depth.
+const MAX_DEPTH: usize = 64;
+
+/// Size in bytes (also its alignment) and the error name of a fixed-size primitive.
+fn fixed_size(p: Prim) -> Option<(usize, &'static str)> {
+    Some(match p {
+        Prim::Bool => (1, "bool"),
+        Prim::Byte | Prim::U8 | Prim::Char => (1, "uint8"),
+        Prim::I8 => (1, "int8"),
+        Prim::I16 => (2, "int16"),
+        Prim::U16 => (2, "uint16"),
+        Prim::I32 => (4, "int32"),
+        Prim::U32 => (4, "uint32"),
+        Prim::I64 => (8, "int64"),
+        Prim::U64 => (8, "uint64"),
+        Prim::F32 => (4, "float32"),
+        Prim::F64 => (8, "float64"),
+        Prim::String | Prim::WString => return None,
+    })
+}
+
+/// What [`Reader::read`] does with a value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Want {
+    Build,
+    Skip,
+    /// Walk it for this selector node.
+    Node(usize),
+}
+
+/// A field type with nested types by index into [`Selector::types`].
+#[derive(Debug, Clone)]
+enum Ty {
+    Prim(Prim),
+    Msg(usize),
+    /// A type the schema does not define: an error when a message reaches it.
+    Missing(String),
+}
+
+#[derive(Debug, Clone)]
+struct CompiledField {
+    name: String,
+    ty: Ty,
+    array: ArrayKind,
+}
+
+/// One node of the selector's path trie.
+#[derive(Debug, Clone, Default)]
+struct Node {
+    /// Paths that end at this value.
+    ends: Vec<usize>,
+    /// Paths that pass through it, with their remaining steps (read from the
+    /// built value when some path also ends here).
+    below: Vec<(usize, Vec<Step>)>,
+    children: Vec<(Step, usize)>,
+}
+
+impl Node {
+    fn ends_here(&self) -> bool {
+        !self.ends.is_empty()
+    }
+
+    fn child(&self, step: Step) -> Option<usize> {
+        self.children
+            .iter()
+            .find(|(s, _)| *s == step)
+            .map(|(_, k)| *k)
+    }
+
+    fn store(&self, v: Option<Value>, out: &mut [Option<Value>]) {
+        let Some(v) = v else { return };
+        for (id, rest) in &self.below {
+            out[*id] = v.get(rest).cloned();
+        }
+        for id in &self.ends {
+            out[*id] = Some(v.clone());
+        }
+    }
+}
+
+/// A schema compiled for decoding the values at a set of field paths
+/// ([`MsgSchema::compile_path`]) out of each message: nested types by index,
+/// and the paths as a trie, so that a message is walked once, the wanted
+/// values are built and everything else is only passed over (with the same
+/// bounds checks and errors as a full decode) — no value tree per message.
+#[derive(Debug, Clone)]
+pub struct Selector {
+    types: Vec<Vec<CompiledField>>,
+    root: Ty,
+    nodes: Vec<Node>,
+    n_paths: usize,
+}
+
+impl Selector {
+    pub fn new(schema: &MsgSchema, paths: &[Vec<Step>]) -> Selector {
+        let mut index: HashMap<String, usize> = Default::default();
+        let mut order: Vec<String> = Vec::new();
+        let resolve = |name: &str, index: &mut HashMap<String, usize>, order: &mut Vec<String>| {
+            if schema.def(name).is_none() {
+                return Ty::Missing(name.to_string());
+            }
+            let next = index.len();
+            let i = *index.entry(name.to_string()).or_insert(next);
+            if i == next {
+                order.push(name.to_string());
+            }
+            Ty::Msg(i)
+        };
+        let root = resolve(&schema.root, &mut index, &mut order);
+        let mut types = Vec::new();
+        while types.len() < order.len() {
+            let name = order[types.len()].clone();
+            let fields = schema
+                .def(&name)
+                .map(|d| d.fields.as_slice())
+                .unwrap_or_default()
+                .iter()
+                .map(|f| CompiledField {
+                    name: f.name.clone(),
+                    ty: match &f.ty {
+                        FieldType::Prim(p) => Ty::Prim(*p),
+                        FieldType::Msg(m) => resolve(m, &mut index, &mut order),
+                    },
+                    array: f.array,
+                })
+                .collect();
+            types.push(fields);
+        }
+        let mut nodes = vec![Node::default()];
+        for (id, path) in paths.iter().enumerate() {
+            let mut k = 0;
+            for (d, step) in path.iter().enumerate() {
+                nodes[k].below.push((id, path[d..].to_vec()));
+                k = match nodes[k].child(*step) {
+                    Some(c) => c,
+                    None => {
+                        nodes.push(Node::default());
+                        let c = nodes.len() - 1;
+                        nodes[k].children.push((*step, c));
+                        c
+                    }
+                };
+            }
+            nodes[k].ends.push(id);
+        }
+        Selector {
+            types,
+            root,
+            nodes,
+            n_paths: paths.len(),
+        }
+    }
+
+    /// How many paths it selects (the length `decode`'s output needs).
+    pub fn n_paths(&self) -> usize {
+        self.n_paths
+    }
+
+    /// Decodes one CDR message of the schema's root type into `out` (one slot per
+    /// path, `None` where the message has no such value, e.g. an index past a
+    /// sequence's length). The whole message is checked, not only the wanted part:
+    /// a message damaged anywhere is an error, as with [`decode`].
+    pub fn decode(&self, data: &[u8], out: &mut [Option<Value>]) -> Result<(), CdrError> {
+        for slot in out.iter_mut() {
+            *slot = None;
+        }
+        if out.len() < self.n_paths {
+            return Err(CdrError {
+                offset: 0,
+                message: format!("{} output slots for {} paths", out.len(), self.n_paths),
+            });
+        }
+        let mut r = Reader::open(data)?;
+        r.read(self, &self.root, 0, Want::Node(0), out)?;
+        Ok(())
     }
 }
 
 /// Decodes one CDR message of the schema's root type.
 pub fn decode(schema: &MsgSchema, data: &[u8]) -> Result<Value, CdrError> {
-    if data.len() < 4 {
-        return Err(CdrError {
-            offset: 0,
-            message: format!(
-                "expected a 4-byte encapsulation header, found {} bytes",
-                data.len()
-            ),
-        });
-    }
-    let little = match (data[0], data[1]) {
-        (0, 1) => true,
-        (0, 0) => false,
-        (a, b) => {
-            return Err(CdrError {
-                offset: 0,
-                message: format!(
-                    "encapsulation {a:02x} {b:02x} is not plain CDR (expected 00 01 little-endian or 00 00 big-endian)"
-                ),
-            });
-        }
-    };
-    let mut r = Reader {
-        buf: data,
-        pos: 4,
-        origin: 4,
-        little,
-    };
-    r.one(schema, &FieldType::Msg(schema.root.clone()), 0)
+    let sel = Selector::new(schema, &[Vec::new()]);
+    let mut out = [None];
+    sel.decode(data, &mut out)?;
+    out[0].take().ok_or_else(|| CdrError {
+        offset: 0,
+        message: "no value decoded".into(),
+    })
 }
 
 /// Encodes a value of the schema's root type (little-endian); used by tests
@@ -394,6 +685,118 @@ mod tests {
         for n in 0..m.len() {
             assert!(decode(&s, &m[..n]).is_err(), "{n}");
         }
+    }
+
+    /// A value of type `ty` with random contents (sizes small, counts within bounds).
+    fn random_value(s: &MsgSchema, ty: &FieldType, next: &mut impl FnMut() -> u64) -> Value {
+        match ty {
+            FieldType::Prim(p) => {
+                let r = next();
+                match p {
+                    Prim::Bool => Value::Bool(r % 2 == 0),
+                    Prim::Byte | Prim::U8 | Prim::Char => Value::UInt(r % 256),
+                    Prim::I8 => Value::Int((r % 256) as i64 - 128),
+                    Prim::I16 => Value::Int((r % 65536) as i64 - 32768),
+                    Prim::U16 => Value::UInt(r % 65536),
+                    Prim::I32 => Value::Int(i64::from(r as i32)),
+                    Prim::U32 => Value::UInt(u64::from(r as u32)),
+                    Prim::I64 => Value::Int((r >> 12) as i64 - (1 << 51)),
+                    Prim::U64 => Value::UInt(r >> 12),
+                    Prim::F32 | Prim::F64 => Value::Float((r % 4001) as f64 / 8.0 - 250.0),
+                    Prim::String | Prim::WString => {
+                        Value::Str("abcdefg"[..(r % 8) as usize].to_string())
+                    }
+                }
+            }
+            FieldType::Msg(m) => {
+                let def = s.def(m).unwrap();
+                let fields = def
+                    .fields
+                    .iter()
+                    .map(|f| {
+                        let n = match f.array {
+                            ArrayKind::Single => return random_value(s, &f.ty, next),
+                            ArrayKind::Fixed(n) => n,
+                            ArrayKind::Bounded(max) => next() as usize % (max + 1),
+                            ArrayKind::Unbounded => next() as usize % 4,
+                        };
+                        Value::Array((0..n).map(|_| random_value(s, &f.ty, next)).collect())
+                    })
+                    .collect();
+                Value::Struct(fields)
+            }
+        }
+    }
+
+    #[test]
+    fn selected_paths_agree_with_the_full_decode() {
+        // every kind of field; paths to primitives, to structs, to array elements,
+        // and paths that end where others pass through ("stamp" and "stamp.sec")
+        let s = MsgSchema::parse(
+            "t/msg/M",
+            "builtin_interfaces/Time stamp\nuint8 flag\nfloat64 x\nstring name\nint16[] seq\nInner[2] pair\nfloat64[3] v3\nfloat32[<=4] small\nbool ok\nInner[] list\nint64 last\n====\nMSG: t/Inner\nfloat32 a\nstring b\nuint64[] c\nint8 d\n",
+        )
+        .unwrap();
+        let names = [
+            "stamp",
+            "stamp.sec",
+            "flag",
+            "x",
+            "name",
+            "seq[1]",
+            "pair[0].a",
+            "pair[1].b",
+            "pair",
+            "v3[2]",
+            "small[3]",
+            "ok",
+            "list[1].c[0]",
+            "list[0]",
+            "last",
+        ];
+        let steps: Vec<Vec<Step>> = names.iter().map(|p| s.compile_path(p).unwrap()).collect();
+        let sel = Selector::new(&s, &steps);
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut out = vec![None; steps.len()];
+        let (mut intact, mut damaged, mut compared) = (0, 0, 0);
+        for i in 0..4000 {
+            let v = random_value(&s, &FieldType::Msg(s.root.clone()), &mut next);
+            let mut m = encode(&s, &v, i % 3 != 0).unwrap();
+            match next() % 4 {
+                0 => m.truncate(next() as usize % (m.len() + 1)),
+                1 => {
+                    let k = next() as usize % m.len();
+                    m[k] ^= 1 << (next() % 8);
+                }
+                _ => {}
+            }
+            match (decode(&s, &m), sel.decode(&m, &mut out)) {
+                (Ok(tree), Ok(())) => {
+                    intact += 1;
+                    for (k, path) in steps.iter().enumerate() {
+                        assert_eq!(out[k].as_ref(), tree.get(path), "message {i}, {}", names[k]);
+                        compared += usize::from(out[k].is_some());
+                    }
+                }
+                (Err(a), Err(b)) => {
+                    damaged += 1;
+                    assert_eq!(a, b, "message {i}");
+                }
+                (a, b) => panic!("message {i}: full decode {a:?}, selector {b:?}"),
+            }
+        }
+        // both outcomes well represented, and most paths present in intact messages
+        assert!(
+            intact > 2000 && damaged > 500,
+            "{intact} intact, {damaged} damaged"
+        );
+        assert!(compared > intact * 10, "{compared} values compared");
     }
 
     #[test]

@@ -20,7 +20,7 @@
 //! largest chunk (compressed and decompressed) and the mapped samples —
 //! not the file size (issue 4, "Speed").
 
-use super::cdr::{self, Value};
+use super::cdr::{Selector, Value};
 use super::channel_map::{McapOptions, McapTime, ResolvedChannel};
 use super::json_fields::{JsonField, JsonMessage, JsonWant};
 use super::ros2msg::{MsgSchema, Step};
@@ -64,9 +64,11 @@ enum Decoder {
         fast: Option<JsonWant>,
     },
     Cdr {
-        schema: Box<MsgSchema>,
-        paths: Vec<(usize, Vec<Step>)>,
-        stamp: Option<Vec<Step>>,
+        /// The mapped fields' paths, then the stamp's when one is read.
+        selector: Selector,
+        /// The channel of each of the selector's first paths.
+        channels: Vec<usize>,
+        stamp: bool,
     },
     /// Mapped topic whose messages cannot be decoded (already warned).
     Failed,
@@ -119,6 +121,8 @@ struct State {
     scratch: Vec<u8>,
     /// A message's samples (channel, SI value) before they are stored (reused).
     sample_buf: Vec<(usize, f64)>,
+    /// The CDR selector's output slots, reused from message to message.
+    cdr_slots: Vec<Option<Value>>,
     /// zstd's context (reused).
     zstd: Option<zstd::bulk::Decompressor<'static>>,
 }
@@ -235,10 +239,12 @@ impl State {
                 } else {
                     None
                 };
+                let (channels, mut steps): (Vec<usize>, Vec<Vec<Step>>) = paths.into_iter().unzip();
+                steps.extend(stamp.iter().cloned());
                 Decoder::Cdr {
-                    schema: Box::new(parsed),
-                    paths,
-                    stamp,
+                    selector: Selector::new(&parsed, &steps),
+                    channels,
+                    stamp: stamp.is_some(),
                 }
             }
             other => {
@@ -380,43 +386,43 @@ impl State {
                 }
             }
             Some(Decoder::Cdr {
-                schema,
-                paths,
+                selector,
+                channels,
                 stamp,
             }) => {
-                let v = match cdr::decode(schema, data) {
-                    Ok(v) => v,
-                    Err(e) => {
-                        let p = at();
-                        self.warnings.push(p, format!("{e}; message skipped"));
-                        return;
-                    }
-                };
-                if let Some(sp) = stamp {
-                    match v.get(sp).and_then(cdr_stamp) {
+                let mut slots = std::mem::take(&mut self.cdr_slots);
+                slots.resize(selector.n_paths(), None);
+                if let Err(e) = selector.decode(data, &mut slots) {
+                    let p = at();
+                    self.warnings.push(p, format!("{e}; message skipped"));
+                    self.cdr_slots = slots;
+                    self.sample_buf = samples;
+                    return;
+                }
+                if *stamp {
+                    match slots[channels.len()].as_ref().and_then(cdr_stamp) {
                         Some(t) => time = t,
                         None => problems
                             .push("stamp is not a builtin_interfaces/Time; log time used".into()),
                     }
                 }
-                for (k, p) in paths {
+                for (k, x) in channels.iter().zip(&slots) {
                     let rc = &self.resolved[*k];
-                    let x = v.get(p);
-                    if x.is_none() {
+                    let Some(x) = x else {
                         absent.push(*k);
                         continue;
-                    }
+                    };
                     let s = match x {
-                        Some(Value::Str(s)) => Some(s.as_str()),
+                        Value::Str(s) => Some(s.as_str()),
                         _ => None,
                     };
-                    match Self::value_si(rc, x.and_then(Value::as_f64), s) {
+                    match Self::value_si(rc, x.as_f64(), s) {
                         Some(si) => samples.push((*k, si)),
                         None => problems.push(format!(
                             "field '{}' of channel '{}' is {:?}, expected a number{}",
                             rc.spec.field.as_deref().unwrap_or(""),
                             rc.name,
-                            x,
+                            Some(x),
                             if rc.is_discrete() {
                                 " or a state label"
                             } else {
@@ -425,6 +431,7 @@ impl State {
                         )),
                     }
                 }
+                self.cdr_slots = slots;
             }
             _ => return,
         }
@@ -1042,6 +1049,7 @@ pub fn import_reader_stats<R: Read + Seek>(
         missing: HashMap::new(),
         scratch: Vec::new(),
         sample_buf: Vec::new(),
+        cdr_slots: Vec::new(),
         zstd: None,
     };
 

@@ -693,7 +693,7 @@ mod tests {
             FieldType::Prim(p) => {
                 let r = next();
                 match p {
-                    Prim::Bool => Value::Bool(r % 2 == 0),
+                    Prim::Bool => Value::Bool(r.is_multiple_of(2)),
                     Prim::Byte | Prim::U8 | Prim::Char => Value::UInt(r % 256),
                     Prim::I8 => Value::Int((r % 256) as i64 - 128),
                     Prim::I16 => Value::Int((r % 65536) as i64 - 32768),

@@ -16,6 +16,7 @@ pub mod dynamics;
 pub mod files;
 pub mod fit;
 pub mod pilot;
+#[cfg(feature = "playback")]
 pub mod playback;
 pub mod recording;
 pub mod report;

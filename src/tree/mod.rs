@@ -19,6 +19,7 @@
 //! - [`summary`]: per-tree summaries (Tables 14–15 style) and safety windows;
 //! - [`cli`]: `recon tree`.
 
+#[cfg(feature = "playback")]
 pub mod cli;
 pub mod factor;
 pub mod forest;
@@ -27,6 +28,7 @@ pub mod hypothesis;
 pub mod store;
 pub mod summary;
 
+#[cfg(feature = "playback")]
 pub use cli::{TreeArgs, run_tree};
 pub use factor::{Sweep, Target};
 pub use forest::{Branch, FactorPlan, Forest, TreePlan};

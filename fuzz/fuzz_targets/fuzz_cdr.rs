@@ -52,7 +52,13 @@ fuzz_target!(|data: &[u8]| {
     match (&whole, sel.decode(data, &mut out)) {
         (Ok(v), Ok(())) => {
             for (k, path) in steps.iter().enumerate() {
-                assert_eq!(out[k].as_ref(), v.get(path), "{}", PATHS[k]);
+                // compared as text: NaN equals NaN there, as it should here
+                assert_eq!(
+                    format!("{:?}", out[k].as_ref()),
+                    format!("{:?}", v.get(path)),
+                    "{}",
+                    PATHS[k]
+                );
             }
         }
         (Err(a), Err(b)) => assert_eq!(a, &b),

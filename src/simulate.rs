@@ -158,13 +158,16 @@ pub fn state_from_air_data(
         beta_rad.sin(),
         alpha_rad.sin() * beta_rad.cos(),
     ) * tas_m_s;
-    state_from(
+    let mut x = state_from(
         *pos_ned_m,
         vel_air + r_nb.transpose() * wind,
         euler_rad,
         *rates_rad_s,
         spool,
-    )
+    );
+    // a state on the runway starts with the struts at rest on their tyres (gear down)
+    model.settle_strokes(&mut x, 1.0);
+    x
 }
 
 /// Solves the case's initial condition: state, controls, and a summary.

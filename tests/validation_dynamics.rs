@@ -6,11 +6,12 @@ mod common;
 use common::*;
 use nalgebra::Vector3;
 use recon::aircraft::{MAX_ENGINES, Table};
+use recon::dynamics::ground;
 use recon::dynamics::linear::{self, LATERAL, LONGITUDINAL};
-use recon::dynamics::model::{StateVec, ned_from_body, state_from};
+use recon::dynamics::model::{StateVec, ix, ned_from_body, state_from};
 use recon::dynamics::trim::{trim_airborne, trim_on_ground};
 use recon::dynamics::wind::WindField;
-use recon::dynamics::{Controls, Model, Simulation};
+use recon::dynamics::{Controls, DEFAULT_DT_S, Model, Simulation};
 
 fn quat(x: &StateVec) -> [f64; 4] {
     [x[6], x[7], x[8], x[9]]
@@ -357,6 +358,238 @@ fn rk4_error_shrinks_with_order_four() {
         assert!(
             (3.5..4.5).contains(&order),
             "observed order {order} from errors {errs:?}"
+        );
+    }
+}
+
+/// At rest every strut and its tyre carry the same load in series: the gear's total
+/// compression (the contact point's depth, from the geometry) is F·(1/k_s + 1/k_t) and
+/// the stroke F/k_s, exactly (static equilibrium of two springs in series).
+#[test]
+fn strut_and_tyre_compress_in_series_at_rest() {
+    let model = model_at_weight_lb(10429.0);
+    let c = Controls {
+        engine_running: [false; MAX_ENGINES],
+        brake_left: 1.0,
+        brake_right: 1.0,
+        ..Controls::default()
+    };
+    let t = trim_on_ground(&model, 0.0, &c).unwrap();
+    let x = t.state;
+    let parts = model.forces(0.0, &x, &c);
+    let r_nb = ned_from_body(&quat(&x));
+    let pos = Vector3::new(x[0], x[1], x[2]);
+    for (k, strut) in model.aircraft.gear.iter().enumerate() {
+        let load = parts.gear_loads_n[k];
+        let compression = -model
+            .env
+            .ground
+            .height_m(&(pos + r_nb * model.gear_positions_body()[k]));
+        let expected = load * (1.0 / strut.spring_n_m + 1.0 / strut.tyre_spring_n_m);
+        println!(
+            "{}: load {load:.0} N, compression {:.2} mm (strut {:.2} mm, tyre {:.2} mm)",
+            strut.name,
+            compression * 1e3,
+            x[ix::STROKE + k] * 1e3,
+            (compression - x[ix::STROKE + k]) * 1e3
+        );
+        assert!(load > 1000.0, "{} carries {load} N", strut.name);
+        assert!(
+            (compression - expected).abs() < 1e-6 * expected,
+            "{}: compression {compression} m vs F(1/k_s + 1/k_t) = {expected} m",
+            strut.name
+        );
+        let stroke = x[ix::STROKE + k];
+        assert!(
+            (stroke - load / strut.spring_n_m).abs() < 1e-6 * stroke,
+            "{}: stroke {stroke} m vs F/k_s = {} m",
+            strut.name,
+            load / strut.spring_n_m
+        );
+    }
+}
+
+/// Drop test of one main strut and its tyre: a mass m (lift equal to its weight, as at a
+/// touchdown) meets the runway at 1.8 m/s of sink. While the tyre is loaded the system is
+/// linear, ÿ = −k_t(y − s)/m, ṡ = (k_t(y − s) − k_s·s)/c_s, and its exact solution is the
+/// matrix exponential e^{At}·x₀. The model's strut law (ground::strut_normal), stepped with
+/// RK4 at the simulations' 0.01 s, gives the same force history within 0.05 % of the peak;
+/// the force starts from zero (no step at the contact) and rises at k_t times the sink rate.
+#[test]
+fn strut_drop_matches_the_exact_linear_solution() {
+    let ac = commuter();
+    let strut = ac.gear[1].clone();
+    let (k_s, c_s, k_t) = (strut.spring_n_m, strut.damping_n_s_m, strut.tyre_spring_n_m);
+    assert_eq!(
+        strut.tyre_damping_n_s_m, 0.0,
+        "the exact solution assumes no tyre damping"
+    );
+    let mass_kg = 2000.0;
+    let sink_m_s = 1.8;
+    // state (y, ẏ, s): y the gear's compression, s the stroke
+    let a = nalgebra::Matrix3::new(
+        0.0,
+        1.0,
+        0.0,
+        -k_t / mass_kg,
+        0.0,
+        k_t / mass_kg,
+        k_t / c_s,
+        0.0,
+        -(k_t + k_s) / c_s,
+    );
+    let x0 = Vector3::new(0.0, sink_m_s, 0.0);
+    let exact_force = |t: f64| {
+        let x = (a * t).exp() * x0;
+        k_t * (x[0] - x[2])
+    };
+    let rate = |x: &Vector3<f64>| {
+        let n = ground::strut_normal(&strut, x[0], x[1], x[2]);
+        Vector3::new(x[1], -n.normal_n / mass_kg, n.stroke_rate_m_s)
+    };
+    let dt = DEFAULT_DT_S;
+    let mut x = x0;
+    let mut t = 0.0;
+    let (mut peak_exact, mut peak_model, mut worst) = (0.0_f64, 0.0_f64, 0.0_f64);
+    let mut first_force = None;
+    while t < 1.0 {
+        let k1 = rate(&x);
+        let k2 = rate(&(x + k1 * (0.5 * dt)));
+        let k3 = rate(&(x + k2 * (0.5 * dt)));
+        let k4 = rate(&(x + k3 * dt));
+        x += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
+        t += dt;
+        let f_exact = exact_force(t);
+        if f_exact <= 0.0 {
+            break; // the tyre leaves the runway: the linear solution ends here
+        }
+        let f_model = ground::strut_normal(&strut, x[0], x[1], x[2]).normal_n;
+        first_force.get_or_insert(f_model);
+        peak_exact = peak_exact.max(f_exact);
+        peak_model = peak_model.max(f_model);
+        worst = worst.max((f_model - f_exact).abs());
+    }
+    let first = first_force.unwrap();
+    println!(
+        "drop {sink_m_s} m/s, {mass_kg} kg: peak {peak_exact:.0} N exact, {peak_model:.0} N model, \
+         worst difference {worst:.1} N; first step {first:.0} N (k_t·v·dt = {:.0} N; c_s·v = {:.0} N)",
+        k_t * sink_m_s * dt,
+        c_s * sink_m_s
+    );
+    assert!(
+        peak_exact > 20_000.0,
+        "the drop loads the strut: {peak_exact} N"
+    );
+    assert!(
+        worst < 0.0005 * peak_exact,
+        "model force differs from the exact solution by {worst} N (peak {peak_exact} N)"
+    );
+    // no step at the contact: after one step the force is at most k_t·v·dt
+    assert!(
+        first <= k_t * sink_m_s * dt && first > 0.5 * k_t * sink_m_s * dt,
+        "force {first} N one step after contact (k_t·v·dt = {} N)",
+        k_t * sink_m_s * dt
+    );
+}
+
+/// The stroke is a stiff state: its shortest time constant, (c_s + c_t)/(k_s + k_t) with the
+/// tyre loaded, must leave RK4 (stable on a decay for dt < 2.785 τ) a wide margin at the
+/// default step and inside the stability limit at the largest step a case may set (0.05 s).
+#[test]
+fn stroke_time_constants_suit_the_integration_step() {
+    let ac = commuter();
+    for strut in &ac.gear {
+        let tau = ground::stroke_time_constant_s(strut);
+        println!(
+            "{}: stroke time constant {:.1} ms; dt/τ = {:.2} at 0.01 s",
+            strut.name,
+            tau * 1e3,
+            DEFAULT_DT_S / tau
+        );
+        assert!(DEFAULT_DT_S / tau < 0.5, "{}: τ = {tau} s", strut.name);
+        assert!(0.05 / tau < 2.785, "{}: τ = {tau} s", strut.name);
+    }
+}
+
+/// A landing of the whole aircraft: the commuter at its resting attitude, 5 cm above the
+/// runway, sinking at 1.8 m/s with the strokes extended. The gear's load after the first
+/// step on the runway is at most Σ k_t·v·dt of the struts touching (it builds up over the
+/// contact; a lone spring–damper would give c_s·v ≈ 74 kN per main strut at once), and
+/// the aircraft comes to rest with the strokes at their static equilibrium
+/// ([`Model::settle_strokes`], what the ground trim uses).
+#[test]
+fn landing_gear_force_builds_up_from_contact() {
+    let model = model_at_weight_lb(10429.0);
+    let c = Controls {
+        engine_running: [false; MAX_ENGINES],
+        brake_left: 1.0,
+        brake_right: 1.0,
+        ..Controls::default()
+    };
+    let rest = trim_on_ground(&model, 0.0, &c).unwrap();
+    let mut x0 = rest.state;
+    let gear = model.gear_positions_body();
+    let r_nb = ned_from_body(&quat(&x0));
+    let lowest = |x: &StateVec| {
+        gear.iter()
+            .map(|r| {
+                model
+                    .env
+                    .ground
+                    .height_m(&(Vector3::new(x[0], x[1], x[2]) + r_nb * r))
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    x0[2] += lowest(&x0) - 0.05; // the lowest tyre 5 cm above the runway
+    assert!((lowest(&x0) - 0.05).abs() < 1e-9);
+    for k in 0..model.aircraft.gear.len() {
+        x0[ix::STROKE + k] = 0.0;
+    }
+    let sink = 1.8;
+    let v_b = r_nb.transpose() * Vector3::new(0.0, 0.0, sink);
+    for i in 0..3 {
+        x0[ix::VEL + i] = v_b[i];
+    }
+    let mut sim = Simulation::new(&model, x0, c, DEFAULT_DT_S);
+    let mut first = None;
+    let mut peak = 0.0_f64;
+    // 30 s: the aircraft bounces (no lift), then rocks in pitch on its braked gear
+    for _ in 0..3000 {
+        let before = sim.state;
+        sim.step(&c).unwrap();
+        let loads = model.forces(sim.time_s, &sim.state, &c).gear_loads_n;
+        let total: f64 = loads.iter().sum();
+        peak = peak.max(total);
+        if first.is_none() && total > 0.0 {
+            // the struts touching, their sink at the step's start
+            let bound: f64 = (0..3)
+                .filter(|&k| loads[k] > 0.0)
+                .map(|k| {
+                    let s = &model.aircraft.gear[k];
+                    let r = gear[k];
+                    let rn = ned_from_body(&quat(&before));
+                    let v = rn * Vector3::new(before[3], before[4], before[5])
+                        + rn * Vector3::new(before[10], before[11], before[12]).cross(&r);
+                    s.tyre_spring_n_m * v.z.max(0.0) * DEFAULT_DT_S * 1.05
+                })
+                .sum();
+            first = Some((total, bound));
+        }
+    }
+    let (first_load, bound) = first.expect("the aircraft lands");
+    println!("first step on the runway: {first_load:.0} N (bound {bound:.0} N); peak {peak:.0} N");
+    assert!(
+        first_load <= bound,
+        "{first_load} N after one step > {bound} N"
+    );
+    // at rest again, the strokes back at their static equilibrium with the tyres
+    let mut settled = sim.state;
+    model.settle_strokes(&mut settled, 1.0);
+    for k in 0..model.aircraft.gear.len() {
+        let (got, want) = (sim.state[ix::STROKE + k], settled[ix::STROKE + k]);
+        assert!(
+            (got - want).abs() < 1e-4,
+            "strut {k}: stroke {got} m at rest vs static {want} m"
         );
     }
 }

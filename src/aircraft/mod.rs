@@ -27,6 +27,8 @@ pub use table::{Table, TableDef, TableError};
 
 /// The most engines an aircraft may have (fixed arrays keep the integrator allocation-free).
 pub const MAX_ENGINES: usize = 4;
+/// The most gear struts an aircraft may have (each has a stroke state; fixed arrays as for engines).
+pub const MAX_STRUTS: usize = 4;
 
 /// An aircraft file as written.
 #[derive(Debug, Clone, Deserialize)]
@@ -156,8 +158,15 @@ pub struct StrutDef {
     pub name: String,
     /// Tyre contact point with the strut fully extended, structural frame, m.
     pub position_m: [f64; 3],
+    /// The strut (oleo) spring and damper, in series with the tyre.
     pub spring_n_m: f64,
     pub damping_n_s_m: f64,
+    /// The tyre's vertical stiffness (load over deflection), N/m.
+    pub tyre_spring_n_m: f64,
+    /// The tyre's vertical damping, N·s/m (0: none; a non-zero value makes the
+    /// force at first contact step by about c_t times the sink rate).
+    #[serde(default)]
+    pub tyre_damping_n_s_m: f64,
     /// Tyre–runway friction on a dry runway: braking (static) and sliding (dynamic).
     pub static_friction: f64,
     pub dynamic_friction: f64,
@@ -237,6 +246,8 @@ pub struct Strut {
     pub position_m: Vector3<f64>,
     pub spring_n_m: f64,
     pub damping_n_s_m: f64,
+    pub tyre_spring_n_m: f64,
+    pub tyre_damping_n_s_m: f64,
     pub static_friction: f64,
     pub dynamic_friction: f64,
     pub rolling_friction: f64,
@@ -408,10 +419,13 @@ impl Aircraft {
                 )?,
             });
         }
-        if def.gear.len() < 3 {
+        if def.gear.len() < 3 || def.gear.len() > MAX_STRUTS {
             return Err(err(
                 "gear",
-                format!("at least three struts expected, found {}", def.gear.len()),
+                format!(
+                    "3 to {MAX_STRUTS} struts expected, found {}",
+                    def.gear.len()
+                ),
             ));
         }
         let mut gear = Vec::new();
@@ -420,6 +434,8 @@ impl Aircraft {
             for (f, v) in [
                 ("spring_n_m", s.spring_n_m),
                 ("damping_n_s_m", s.damping_n_s_m),
+                ("tyre_spring_n_m", s.tyre_spring_n_m),
+                ("tyre_damping_n_s_m", s.tyre_damping_n_s_m),
                 ("static_friction", s.static_friction),
                 ("dynamic_friction", s.dynamic_friction),
                 ("rolling_friction", s.rolling_friction),
@@ -433,6 +449,18 @@ impl Aircraft {
                 return Err(err(
                     &key("spring_n_m"),
                     "spring stiffness must be positive".into(),
+                ));
+            }
+            if s.tyre_spring_n_m <= 0.0 {
+                return Err(err(
+                    &key("tyre_spring_n_m"),
+                    "tyre stiffness must be positive".into(),
+                ));
+            }
+            if s.damping_n_s_m <= 0.0 {
+                return Err(err(
+                    &key("damping_n_s_m"),
+                    "strut damping must be positive (the stroke in series with the tyre is a massless state that needs a damper)".into(),
                 ));
             }
             let brake = match s.brake.as_str() {
@@ -451,6 +479,8 @@ impl Aircraft {
                 position_m: Vector3::from(s.position_m),
                 spring_n_m: s.spring_n_m,
                 damping_n_s_m: s.damping_n_s_m,
+                tyre_spring_n_m: s.tyre_spring_n_m,
+                tyre_damping_n_s_m: s.tyre_damping_n_s_m,
                 static_friction: s.static_friction,
                 dynamic_friction: s.dynamic_friction,
                 rolling_friction: s.rolling_friction,

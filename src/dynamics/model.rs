@@ -8,9 +8,11 @@
 //! aerodynamic forces → propulsion → ground reactions → translational
 //! accelerations → dα/dt → aerodynamic moments → rotational accelerations.
 //!
-//! State (17 numbers, [`StateVec`]): NED position of the CG, ground velocity in
+//! State (21 numbers, [`StateVec`]): NED position of the CG, ground velocity in
 //! body axes (u, v, w), the body→NED quaternion (q0 scalar first), body rates
-//! (p, q, r), and the spool state of up to [`MAX_ENGINES`] engines.
+//! (p, q, r), the spool state of up to [`MAX_ENGINES`] engines, and the stroke
+//! of up to [`MAX_STRUTS`] gear struts (each in series with its tyre, see
+//! [`super::ground`]).
 
 use super::atmosphere::{self, Atmosphere};
 use super::earth::TangentPlane;
@@ -18,13 +20,13 @@ use super::ground::{self, GearInputs, Ground, Runway};
 use super::propulsion::{self, SharedThrustArgs};
 use super::wind::{MAX_WIND_GATES, WindField, WindGate, WindSample};
 use crate::aircraft::aero::N_AERO_INPUTS;
-use crate::aircraft::{AeroInput, Aircraft, MAX_ENGINES, MassProperties};
+use crate::aircraft::{AeroInput, Aircraft, MAX_ENGINES, MAX_STRUTS, MassProperties};
 use crate::units::G0_M_S2;
 use crate::vars::{self, Var};
 use nalgebra::{Matrix3, SVector, Vector3};
 
 /// Number of state variables.
-pub const N_STATE: usize = 13 + MAX_ENGINES;
+pub const N_STATE: usize = 13 + MAX_ENGINES + MAX_STRUTS;
 /// The state vector.
 pub type StateVec = SVector<f64, N_STATE>;
 
@@ -35,6 +37,8 @@ pub mod ix {
     pub const QUAT: usize = 6;
     pub const RATES: usize = 10;
     pub const SPOOL: usize = 13;
+    /// Strut strokes, m (0 fully extended), in the order of the aircraft's gear.
+    pub const STROKE: usize = SPOOL + super::MAX_ENGINES;
 }
 
 /// Number of vocabulary variables.
@@ -302,6 +306,24 @@ impl Model {
         &self.gear_body
     }
 
+    /// Sets the strut strokes of state `x` to their static equilibrium with the
+    /// tyres at the gear's present compression (zero for a strut off the ground
+    /// or retracted with the `gear` position given): where a trim or a given
+    /// state on the runway starts them.
+    pub fn settle_strokes(&self, x: &mut StateVec, gear: f64) {
+        let pos = Vector3::new(x[0], x[1], x[2]);
+        let r_nb = ned_from_body(&[x[6], x[7], x[8], x[9]]);
+        for (k, strut) in self.aircraft.gear.iter().enumerate().take(MAX_STRUTS) {
+            let compression = -self.env.ground.height_m(&(pos + r_nb * self.gear_body[k]));
+            let down = !strut.retractable || gear > GEAR_DOWN_LOCKED;
+            x[ix::STROKE + k] = if down {
+                ground::static_stroke_m(strut, compression)
+            } else {
+                0.0
+            };
+        }
+    }
+
     /// State derivative at time `t`; fills `out` (all vocabulary variables)
     /// and `parts` (force breakdown) when given. Allocates nothing.
     pub fn derivatives(
@@ -508,6 +530,13 @@ impl Model {
         let mut m_gear = Vector3::zeros();
         let mut loads = [0.0; 3];
         let gear_down = u.gear > GEAR_DOWN_LOCKED;
+        // a strut off the ground extends on its damper (the contact loop overrides this)
+        for (k, strut) in ac.gear.iter().enumerate().take(MAX_STRUTS) {
+            let stroke = x[ix::STROKE + k];
+            if stroke != 0.0 {
+                dx[ix::STROKE + k] = ground::free_stroke_rate_m_s(strut, stroke);
+            }
+        }
         if height_agl < 20.0 {
             let body_x = r_nb.column(0).into_owned();
             let body_y = r_nb.column(1).into_owned();
@@ -518,14 +547,14 @@ impl Model {
                 steering_rad: u.steering,
                 mu: u.runway_mu.unwrap_or(ground.runway.mu),
             };
-            for (k, strut) in ac.gear.iter().enumerate() {
+            for (k, strut) in ac.gear.iter().enumerate().take(MAX_STRUTS) {
                 if strut.retractable && !gear_down {
                     continue;
                 }
                 let r = self.gear_body[k];
                 let contact = pos + r_nb * r;
                 let contact_vel = vel_ned + r_nb * omega.cross(&r);
-                if let Some(sf) = ground::strut_force(
+                let sf = ground::strut_force(
                     strut,
                     ground,
                     &contact,
@@ -533,7 +562,10 @@ impl Model {
                     &body_x,
                     &body_y,
                     &inputs,
-                ) {
+                    x[ix::STROKE + k],
+                );
+                dx[ix::STROKE + k] = sf.stroke_rate_m_s;
+                if sf.normal_load_n > 0.0 {
                     let fb = r_bn * sf.force_ned;
                     f_gear += fb;
                     m_gear += r.cross(&fb);

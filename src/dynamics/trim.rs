@@ -8,7 +8,9 @@
 //! finite-difference Jacobian, with a halving line search. Bank angle is
 //! given; a turn has the coordinated turn rate ψ̇ = g tan φ / V. With an engine
 //! failed the running engines share one lever, and sideslip and bank-free
-//! asymmetric trim come out of the solution (Stevens & Lewis §3.6).
+//! asymmetric trim come out of the solution (Stevens & Lewis §3.6). On the
+//! ground the strut strokes stand in static equilibrium with the tyres
+//! ([`Model::settle_strokes`]).
 
 use super::atmosphere;
 use super::model::{Controls, Model, StateVec, state_from, steady_spool};
@@ -329,14 +331,17 @@ pub fn trim_on_ground(
             0.0
         };
     }
+    // the struts' strokes in static equilibrium with their tyres at each trial attitude
     let build = |z: &SVector<f64, 3>| {
-        state_from(
+        let mut x = state_from(
             Vector3::new(0.0, 0.0, z[0]),
             Vector3::zeros(),
             (z[2], z[1], heading_rad),
             Vector3::zeros(),
             spool,
-        )
+        );
+        model.settle_strokes(&mut x, controls.gear);
+        x
     };
     let residual = |z: &SVector<f64, 3>| {
         let x = build(z);
@@ -346,7 +351,7 @@ pub fn trim_on_ground(
         SVector::<f64, 3>::from([acc_ned.z, dx[11], dx[10]])
     };
     // start with the nose and the main gear touching together (pitch from their geometry),
-    // compressed by the static sag
+    // compressed by the static sag of the struts and tyres in series
     let gear = model.gear_positions_body();
     let nose = gear
         .iter()
@@ -374,7 +379,7 @@ pub fn trim_on_ground(
             .aircraft
             .gear
             .iter()
-            .map(|s| s.spring_n_m)
+            .map(super::ground::series_spring_n_m)
             .sum::<f64>();
     let z0 = SVector::<f64, 3>::from([-(lowest - sag), theta0, 0.0]);
     let steps = SVector::<f64, 3>::from([1e-7, 1e-7, 1e-7]);

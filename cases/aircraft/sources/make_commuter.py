@@ -325,6 +325,29 @@ def main():
             f'values = [{", ".join(fmt(round(v, 1)) for v in wind_vals)}] }}'
         )
     # gear
+    w("")
+    w("# Gear: [J] has each strut as one spring-damper with a rigid tyre; recon puts a tyre")
+    w("# spring in series with it (src/dynamics/ground.rs). [E] tyre stiffness, the secant of")
+    w("# the load-deflection curve at rated load: the L-410 UVP-E's tyre sizes (main 900 x 300 mm,")
+    w("# nose 548 x 221 mm, as given in Jane's All the World's Aircraft; not checked against a")
+    w("# tyre data book here), section height taken as 0.8 of the section width (bias-ply")
+    w("# aircraft tyres, 0.75-0.85), rated deflection 32 % of the section height (the Goodyear")
+    w("# Aircraft Tire Data Book 2002, section 8.7, for bias tyres), rated load the strut's")
+    w("# static load at the real aircraft's MTOW 6,600 kg (CS/FAR 23.733 ask at least that)")
+    w("# shared by statics between [J]'s gear positions about [J]'s empty CG (nose 33.5 %,")
+    w("# each main 33.3 %: [J] puts a third of the weight on the nose, so a nose tyre rated")
+    w("# for the real aircraft's share would be crushed). No tyre damping (a bias tyre's")
+    w("# hysteresis is small beside the oleo's damper, and a linear tyre damper would make the")
+    w("# force step at first contact).")
+    mtow_n = 6600.0 * 9.80665
+    contacts = root.find("ground_reactions").findall("contact")
+    x_of = {c.get("name"): vec_in(c.find("location"))[0] for c in contacts}
+    nose_share = (x_of["LEFT_MLG"] - cg[0]) / (x_of["LEFT_MLG"] - x_of["NOSE_LG"])
+    tyres = {
+        "NOSE_LG": ("548 x 221 mm", 0.221, nose_share * mtow_n),
+        "LEFT_MLG": ("900 x 300 mm", 0.300, (1.0 - nose_share) / 2.0 * mtow_n),
+        "RIGHT_MLG": ("900 x 300 mm", 0.300, (1.0 - nose_share) / 2.0 * mtow_n),
+    }
     for c in root.find("ground_reactions").findall("contact"):
         name = c.get("name")
         pos = vec_in(c.find("location"))
@@ -338,6 +361,13 @@ def main():
         w(f"position_m = [{', '.join(fmt(x) for x in pos)}]  # [J]")
         w(f"spring_n_m = {fmt(k * LBF / FT)}  # [J] {k} lbf/ft")
         w(f"damping_n_s_m = {fmt(b * LBF / FT)}  # [J] {b} lbf/ft/s")
+        size, width_m, rated_n = tyres[name]
+        deflection_m = 0.32 * 0.8 * width_m
+        k_tyre = round(rated_n / deflection_m, -3)
+        w(
+            f"tyre_spring_n_m = {fmt(k_tyre)}  # [E] tyre {size}: rated load {rated_n / 1000:.1f} kN "
+            f"at {deflection_m * 1000:.0f} mm (32 % of 0.8 x width), see the gear note above"
+        )
         w(f"static_friction = {fmt(num(c.find('static_friction').text))}  # [J] (used as the braking coefficient)")
         w(f"dynamic_friction = {fmt(num(c.find('dynamic_friction').text))}  # [J] (used for cornering)")
         w(f"rolling_friction = {fmt(num(c.find('rolling_friction').text))}  # [J]")

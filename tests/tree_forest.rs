@@ -245,6 +245,85 @@ fn bad_input_names_file_and_line() {
     assert!(bad(&text).contains("gives 6 branches"), "{}", bad(&text));
 }
 
+/// Checked against: seed 000 Table 8, the W2 rows of trees 6, 7 and 8 (λ6, λ7, λ8):
+/// each tree flies its own node times with the same W_xg, W_zg node values; t* = 80 s
+/// (Table 13's ΔT). The along-runway wind (north: the S6 runway heads 000) and the
+/// vertical wind of each tree's baseline, sampled between and on the nodes, are the
+/// piecewise-linear function of its row to 1e-9 m/s.
+#[test]
+fn trees_6_to_8_fly_their_own_table_8_wind_shear_timing() {
+    use recon::dynamics::wind::WindGate;
+    let w_xg = [0.0, -7.0, -12.0, -8.0, -14.0, -12.0, 2.0, 6.0, 3.0, 2.5];
+    let w_zg = [0.0, 0.0, 0.0, 0.0, -1.0, -1.0, -2.5, -3.0, -1.0, 0.0];
+    let rows = [
+        (
+            "T6",
+            [0.0, 10.0, 12.0, 16.0, 24.0, 32.0, 42.0, 47.0, 55.0, 80.0],
+        ),
+        (
+            "T7",
+            [0.0, 10.0, 12.0, 16.0, 24.0, 32.0, 38.0, 43.0, 50.0, 80.0],
+        ),
+        (
+            "T8",
+            [0.0, 10.0, 15.0, 25.0, 37.0, 45.0, 55.0, 60.0, 64.0, 80.0],
+        ),
+    ];
+    let interp = |t_nodes: &[f64; 10], v: &[f64; 10], t: f64| {
+        let i = t_nodes.iter().rposition(|x| *x <= t).unwrap().min(8);
+        v[i] + (t - t_nodes[i]) / (t_nodes[i + 1] - t_nodes[i]) * (v[i + 1] - v[i])
+    };
+    let forest = Forest::load(&seed_dir().join("forest.toml")).unwrap();
+    let config = CategoryConfig::load(forest.categories_path.as_ref().unwrap()).unwrap();
+    let open = [WindGate {
+        open_s: 0.0,
+        close_s: f64::INFINITY,
+        scale: 1.0,
+    }; 8];
+    for (id, t_nodes) in rows {
+        let plan = forest.trees.iter().find(|t| t.id == id).unwrap();
+        let case = Case::load(&plan.case_path).unwrap();
+        let constraints = load_constraints(plan.constraints_path.as_ref().unwrap()).unwrap();
+        let run = TreeRun::new(plan, &case, &constraints, &config).unwrap();
+        let flown = run.case_of(&plan.branches()[0]);
+        for k in 0..=160 {
+            let t = k as f64 * 0.5;
+            // the wind field the flight flies (the case's and its W processes')
+            let w = recon::simulate::model_of(&flown)
+                .env
+                .wind
+                .sample_gated(t, &nalgebra::Vector3::new(0.0, 0.0, -50.0), &open)
+                .velocity_ned;
+            let (along, up) = (interp(&t_nodes, &w_xg, t), interp(&t_nodes, &w_zg, t));
+            assert!(
+                (w.x - along).abs() < 1e-9 && (w.z + up).abs() < 1e-9 && w.y.abs() < 1e-9,
+                "{id} at {t} s: {w:?}, Table 8: W_xg {along}, W_zg {up}"
+            );
+        }
+    }
+    // a setting with the wrong number of nodes names the forest file's line
+    let text = std::fs::read_to_string(seed_dir().join("forest.toml")).unwrap();
+    let bad_text = text.replacen("\"50 s\", \"80 s\"]", "\"80 s\"]", 1);
+    assert_ne!(bad_text, text);
+    let bad_forest = Forest::parse(&seed_dir().join("forest.toml"), &bad_text).unwrap();
+    let plan = bad_forest.trees.iter().find(|t| t.id == "T7").unwrap();
+    let case = Case::load(&plan.case_path).unwrap();
+    let constraints = load_constraints(plan.constraints_path.as_ref().unwrap()).unwrap();
+    let err = TreeRun::new(plan, &case, &constraints, &config)
+        .err()
+        .unwrap()
+        .to_string();
+    let line = bad_text
+        .lines()
+        .position(|l| l.contains("attribute = \"breakpoints\""))
+        .unwrap()
+        + 1;
+    assert!(
+        err.contains(&format!("forest.toml:{line}:")) && err.contains("has 10 nodes; 9 values"),
+        "{err} (expected line {line})"
+    );
+}
+
 /// Grows the whole seed forest (trees 1–9) with the CLI entry point and checks
 /// every branch of Table 13's N(F) is stored. Slow (minutes on two cores):
 /// `cargo test --test tree_forest -- --ignored`.

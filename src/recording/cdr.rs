@@ -421,8 +421,11 @@ impl Node {
         for (id, rest) in &self.below {
             out[*id] = v.get(rest).cloned();
         }
-        for id in &self.ends {
-            out[*id] = Some(v.clone());
+        if let Some((last, others)) = self.ends.split_last() {
+            for id in others {
+                out[*id] = Some(v.clone());
+            }
+            out[*last] = Some(v);
         }
     }
 }

@@ -391,7 +391,9 @@ impl State {
                 stamp,
             }) => {
                 let mut slots = std::mem::take(&mut self.cdr_slots);
-                slots.resize(selector.n_paths(), None);
+                if slots.len() != selector.n_paths() {
+                    slots.resize(selector.n_paths(), None);
+                }
                 if let Err(e) = selector.decode(data, &mut slots) {
                     let p = at();
                     self.warnings.push(p, format!("{e}; message skipped"));

@@ -15,7 +15,8 @@
 //! Applying a value is an in-memory edit of a cloned case ([`Target::apply`]);
 //! the setters below are the only places that write into scenario data.
 
-use crate::dynamics::wind::WindComponent;
+use crate::aircraft::table::Table;
+use crate::dynamics::wind::{ProfileArgument, WindComponent};
 use crate::scenario::Case;
 use crate::scenario::graph::Kind;
 use crate::units::{self, Dimension};
@@ -378,6 +379,80 @@ pub fn set_wind_intensity(case: &mut Case, process: usize, k_w: f64) {
     {
         *intensity = k_w;
     }
+}
+
+/// Applies a tree's fixed setting to `case`: `element.attribute` set to
+/// `values_si` (of `dimension`). The one setting: `breakpoints` of a W process,
+/// new argument nodes of its profile (the node values kept; as many nodes,
+/// increasing, of the profile argument's dimension).
+pub fn apply_setting(
+    case: &mut Case,
+    element: &str,
+    attribute: &str,
+    values_si: &[f64],
+    dimension: Dimension,
+) -> Result<(), String> {
+    let Some(p) = case.scenario.processes.iter().find(|p| p.id == element) else {
+        return Err(format!(
+            "unknown element '{element}' in case {} (a setting names a W process)",
+            case.path.display()
+        ));
+    };
+    let (Kind::Wind { gate, .. }, "breakpoints") = (&p.kind, attribute) else {
+        return Err(format!(
+            "unknown setting '{attribute}' of {element} (a {} process; settings: breakpoints of a W process)",
+            p.letter
+        ));
+    };
+    let gate = *gate;
+    let component = case
+        .scenario
+        .wind_components
+        .iter_mut()
+        .find_map(|c| match c {
+            WindComponent::Gated {
+                gate: g,
+                argument,
+                north,
+                east,
+                down,
+                ..
+            } if *g == gate => Some((argument, north, east, down)),
+            _ => None,
+        });
+    let Some((argument, north, east, down)) = component else {
+        return Err(format!("{element} has no wind profile"));
+    };
+    let expected = match argument {
+        ProfileArgument::Time | ProfileArgument::TimeSinceOpen | ProfileArgument::PathTime => {
+            Dimension::Time
+        }
+        ProfileArgument::Height
+        | ProfileArgument::RunwayX
+        | ProfileArgument::North
+        | ProfileArgument::East => Dimension::Length,
+    };
+    if dimension != expected {
+        return Err(format!(
+            "{element}'s profile runs against {expected}; the values are of dimension {dimension}"
+        ));
+    }
+    let n = north.breakpoints(0).len();
+    if values_si.len() != n {
+        return Err(format!(
+            "{element}'s profile has {n} nodes; {} values given",
+            values_si.len()
+        ));
+    }
+    let rebuilt =
+        [&*north, &*east, &*down].map(|t| Table::new_1d(values_si.to_vec(), t.values().to_vec()));
+    let [Ok(n_t), Ok(e_t), Ok(d_t)] = rebuilt else {
+        return Err("the nodes must be strictly increasing".into());
+    };
+    *north = n_t;
+    *east = e_t;
+    *down = d_t;
+    Ok(())
 }
 
 /// Sets µ of a Y process.

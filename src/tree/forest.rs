@@ -28,13 +28,14 @@
 //! [`TreePlan::bind`] then checks elements and attributes against the
 //! loaded case, again with the line of the factor in the forest file.
 
-use super::factor::{Sweep, Target};
+use super::factor::{Sweep, Target, apply_setting};
 use super::hypothesis::{Formula, Hypothesis, Rule};
 use crate::files::{self, FileError};
 use crate::safety::{OthersMode, WindowSpec};
 use crate::scenario::Case;
 use serde::Deserialize;
 use std::collections::BTreeMap;
+use std::fmt::Write as _;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
@@ -71,7 +72,21 @@ struct TreeDef {
     rules: Vec<Spanned<String>>,
     #[serde(default)]
     windows: Vec<WindowDef>,
+    /// Fixed changes to the case, the same in every branch (before the factors).
+    #[serde(default)]
+    settings: Vec<SettingDef>,
     factors: Vec<FactorDef>,
+}
+
+/// A fixed change a tree makes to its case, e.g. its own timing of a wind
+/// profile's nodes (seed 000 Table 8 gives trees 5-8 each their own).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SettingDef {
+    element: Spanned<String>,
+    attribute: Spanned<String>,
+    /// Values with their units, e.g. ["0 s", "10 s", ...].
+    values: Spanned<Vec<String>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -114,6 +129,17 @@ pub struct FactorPlan {
     attribute_span: Range<usize>,
 }
 
+/// A fixed setting of a tree, parsed, before binding to a case.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SettingPlan {
+    pub element: String,
+    pub attribute: String,
+    pub values_si: Vec<f64>,
+    pub dimension: crate::units::Dimension,
+    element_span: Range<usize>,
+    attribute_span: Range<usize>,
+}
+
 /// One tree as planned: its factors (in hypothesis order) and branches.
 #[derive(Debug, Clone)]
 pub struct TreePlan {
@@ -125,6 +151,8 @@ pub struct TreePlan {
     pub hypothesis: Hypothesis,
     /// Factors in the order of [`Hypothesis::factors`].
     pub factors: Vec<FactorPlan>,
+    /// Fixed changes to the case, applied before the factors.
+    pub settings: Vec<SettingPlan>,
     pub rules: Vec<String>,
     pub windows: Vec<WindowSpec>,
     pub duration_s: Option<f64>,
@@ -183,14 +211,22 @@ impl TreePlan {
                 )
             })
             .collect();
-        format!(
+        let mut definition = format!(
             "{} | {} | {} | rules {:?} | duration {:?}",
             self.case_path.display(),
             self.hypothesis_text,
             factors.join("; "),
             self.rules,
             self.duration_s
-        )
+        );
+        for st in &self.settings {
+            let _ = write!(
+                definition,
+                " | set {}.{} {:?}",
+                st.element, st.attribute, st.values_si
+            );
+        }
+        definition
     }
 
     fn error(&self, span: &Range<usize>, message: String) -> FileError {
@@ -228,6 +264,37 @@ impl TreePlan {
                 })
             })
             .collect()
+    }
+}
+
+impl TreePlan {
+    /// Applies the tree's fixed settings to `case` (its baseline). Errors carry
+    /// the forest file and line.
+    pub fn apply_settings(&self, case: &mut Case) -> Result<(), FileError> {
+        for st in &self.settings {
+            apply_setting(
+                case,
+                &st.element,
+                &st.attribute,
+                &st.values_si,
+                st.dimension,
+            )
+            .map_err(|m| {
+                let span = if m.contains("unknown element") {
+                    &st.element_span
+                } else {
+                    &st.attribute_span
+                };
+                self.error(
+                    span,
+                    format!(
+                        "tree {}, setting {}.{}: {m}",
+                        self.id, st.element, st.attribute
+                    ),
+                )
+            })?;
+        }
+        Ok(())
     }
 }
 
@@ -431,6 +498,45 @@ impl Forest {
                     format!("tree {id}: duration_s must be positive"),
                 ));
             }
+            let mut settings = Vec::new();
+            for st in &t.settings {
+                let values = st.values.get_ref();
+                let parsed: Vec<(f64, crate::units::Unit)> = values
+                    .iter()
+                    .map(|v| crate::units::parse_quantity(v).map_err(|e| format!("'{v}': {e}")))
+                    .collect::<Result<_, _>>()
+                    .map_err(|m| at(path, source, st.values.span(), format!("tree {id}: {m}")))?;
+                let Some((_, unit)) = parsed.first() else {
+                    return Err(at(
+                        path,
+                        source,
+                        st.values.span(),
+                        format!("tree {id}: a setting needs values, each with its unit"),
+                    ));
+                };
+                if parsed
+                    .iter()
+                    .any(|(x, u)| u.dimension != unit.dimension || !x.is_finite())
+                {
+                    return Err(at(
+                        path,
+                        source,
+                        st.values.span(),
+                        format!(
+                            "tree {id}: a setting's values must be finite and of one dimension (found {})",
+                            values.join(", ")
+                        ),
+                    ));
+                }
+                settings.push(SettingPlan {
+                    element: st.element.get_ref().clone(),
+                    attribute: st.attribute.get_ref().clone(),
+                    values_si: parsed.iter().map(|(x, _)| *x).collect(),
+                    dimension: unit.dimension,
+                    element_span: st.element.span(),
+                    attribute_span: st.attribute.span(),
+                });
+            }
             trees.push(TreePlan {
                 id,
                 name: t.name,
@@ -438,6 +544,7 @@ impl Forest {
                 hypothesis_text: t.hypothesis.get_ref().clone(),
                 hypothesis,
                 factors,
+                settings,
                 rules: t.rules.iter().map(|r| r.get_ref().clone()).collect(),
                 windows,
                 duration_s: t.duration_s,

@@ -162,6 +162,7 @@ impl TreeRun {
     ) -> Result<TreeRun, FileError> {
         let targets = plan.bind(case)?;
         let mut baseline = case.clone();
+        plan.apply_settings(&mut baseline)?;
         let needed = METRIC_VARS
             .iter()
             .copied()

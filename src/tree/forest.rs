@@ -21,7 +21,14 @@
 //! attribute = "goal"                    # … and attribute
 //! variable = "gamma"                    # which elementary observer
 //! sweep = ["2 deg", "16 deg", "1 deg"]  # x_min, x_max, Δx (or one value)
+//! [[trees.settings]]                    # optional: a fixed change for the whole tree
+//! element = "W2"                        # a W process …
+//! attribute = "breakpoints"             # … its profile's argument nodes (values kept),
+//! values = ["0 s", "10 s", "12 s", "16 s", "24 s", "32 s", "38 s", "43 s", "50 s", "80 s"]
 //! ```
+//!
+//! Settings let trees on one scenario differ where Table 8 gives each tree its
+//! own wind profile timing (trees 5–8); they apply before the factors.
 //!
 //! Loading checks everything that needs no scenario (formula, sweeps, rules,
 //! windows, branch counts) with the file and line of the offending key;

@@ -296,16 +296,21 @@ fn left_engine_failure_yaws_left_with_the_thrust_moment_t_y() {
     );
 }
 
-/// On the ground at rest the strut loads sum to the weight within 0.5 %.
-#[test]
-fn strut_loads_sum_to_the_weight_at_rest() {
-    let model = model_at_weight_lb(10429.0);
+/// The commuter at 10,429 lb with its engines off and both brakes on.
+fn braked_with_engines_off() -> (Model, Controls) {
     let c = Controls {
         engine_running: [false; MAX_ENGINES],
         brake_left: 1.0,
         brake_right: 1.0,
         ..Controls::default()
     };
+    (model_at_weight_lb(10429.0), c)
+}
+
+/// On the ground at rest the strut loads sum to the weight within 0.5 %.
+#[test]
+fn strut_loads_sum_to_the_weight_at_rest() {
+    let (model, c) = braked_with_engines_off();
     let t = trim_on_ground(&model, 0.0, &c).unwrap();
     let parts = model.forces(0.0, &t.state, &c);
     let weight = model.mass.mass_kg
@@ -367,13 +372,7 @@ fn rk4_error_shrinks_with_order_four() {
 /// the stroke F/k_s, exactly (static equilibrium of two springs in series).
 #[test]
 fn strut_and_tyre_compress_in_series_at_rest() {
-    let model = model_at_weight_lb(10429.0);
-    let c = Controls {
-        engine_running: [false; MAX_ENGINES],
-        brake_left: 1.0,
-        brake_right: 1.0,
-        ..Controls::default()
-    };
+    let (model, c) = braked_with_engines_off();
     let t = trim_on_ground(&model, 0.0, &c).unwrap();
     let x = t.state;
     let parts = model.forces(0.0, &x, &c);
@@ -519,13 +518,7 @@ fn stroke_time_constants_suit_the_integration_step() {
 /// ([`Model::settle_strokes`], what the ground trim uses).
 #[test]
 fn landing_gear_force_builds_up_from_contact() {
-    let model = model_at_weight_lb(10429.0);
-    let c = Controls {
-        engine_running: [false; MAX_ENGINES],
-        brake_left: 1.0,
-        brake_right: 1.0,
-        ..Controls::default()
-    };
+    let (model, c) = braked_with_engines_off();
     let rest = trim_on_ground(&model, 0.0, &c).unwrap();
     let mut x0 = rest.state;
     let gear = model.gear_positions_body();

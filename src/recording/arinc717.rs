@@ -608,6 +608,18 @@ impl WordReader<'_> {
                         .map_or(0, |b| u16::from_le_bytes([b[0], b[1]]) & 0x0FFF);
                 }
             }
+            // the whole subframe and one byte more in the file: each word from the
+            // three bytes at its first bit, without the per-byte checks of `word`
+            WordFormat::Packed12 if (pos + out.len() * 12) / 8 + 2 < self.bytes.len() => {
+                let bytes = &self.bytes[pos / 8..];
+                let first = pos % 8;
+                for (k, w) in out.iter_mut().enumerate() {
+                    let bit = first + 12 * k;
+                    let b = &bytes[bit / 8..bit / 8 + 3];
+                    let v = u32::from(b[0]) | u32::from(b[1]) << 8 | u32::from(b[2]) << 16;
+                    *w = ((v >> (bit % 8)) & 0x0FFF) as u16;
+                }
+            }
             _ => {
                 let stride = self.format.stride_bits();
                 for (k, w) in out.iter_mut().enumerate() {
@@ -1211,6 +1223,38 @@ mod tests {
         assert_eq!(a.word(0), Some(0x247));
         assert_eq!(a.word(16), Some(0x5B8));
         assert_eq!(a.word(8), Some(0x802 & 0xFFF));
+    }
+
+    #[test]
+    fn packed_subframe_words_equal_word_by_word_reads() {
+        // pseudo-random bytes; subframes starting at every bit offset, with the fast
+        // path (room to spare) and the checked path (ending at the file's end)
+        let mut x = 0x2545_F491_4F6C_DD1Du64;
+        let bytes: Vec<u8> = (0..200)
+            .map(|_| {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                x as u8
+            })
+            .collect();
+        for len in [200, 97] {
+            let r = WordReader {
+                bytes: &bytes[..len],
+                format: WordFormat::Packed12,
+            };
+            for pos in 0..24 {
+                let mut out = [0u16; 64];
+                r.words_into(pos, &mut out);
+                for (k, w) in out.iter().enumerate() {
+                    assert_eq!(
+                        *w,
+                        r.word(pos + 12 * k).unwrap_or(0),
+                        "len {len} pos {pos} word {k}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -10,7 +10,8 @@ use crate::dynamics::model::Outputs;
 use crate::dynamics::model::{Controls, Model, StateVec, state_from};
 use crate::dynamics::trim::{self, Trim, TrimError};
 use crate::scenario::case::{Case, InitialCondition};
-use crate::scenario::executor::Executor;
+use crate::scenario::executor::{Executor, Observation};
+use crate::vars::VarSet;
 use crate::vars::Var;
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -68,6 +69,27 @@ fn round_sig(x: f64) -> f64 {
 }
 
 pub use crate::scenario::executor::{Ending as RunStatus, RunLog};
+
+/// The executor's observation of a run after a step: a variable is computed when
+/// the executor first asks for it (all of them at a recorded sample), and only the
+/// variables of the forces need a full evaluation of the model, whose derivative
+/// the next step then reuses ([`Simulation::observe_into_and_keep`]).
+struct StepObservation<'a, 'm> {
+    sim: &'a mut Simulation<'m>,
+    values: &'a mut Outputs,
+    /// The variables `values` holds exactly.
+    computed: &'a mut VarSet,
+}
+
+impl Observation for StepObservation<'_, '_> {
+    fn values_of(&mut self, vars: VarSet) -> &Outputs {
+        if !self.computed.contains_all(vars) {
+            *self.computed = self.computed.union(vars);
+            self.sim.observe_into_and_keep(*self.computed, self.values);
+        }
+        self.values
+    }
+}
 
 /// The initial condition as solved.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -285,7 +307,7 @@ pub fn run_until(
         let mut probe = executor.clone();
         let first = probe.command(
             0.0,
-            &sim.outputs(),
+            &mut sim.outputs(),
             &sim.state,
             &schedule.command(0.0, &u0),
             &sim.controls,
@@ -298,6 +320,8 @@ pub fn run_until(
         sim = Simulation::new(&model, sim.state, first, case.dt_s);
     }
     let mut o = sim.outputs();
+    // what `o` holds exactly: everything at a recorded sample, else what the executor asked for
+    let mut computed = VarSet::ALL;
     record(&o, &mut flight);
     let mut command = sim.controls;
     let mut diverged = None;
@@ -309,7 +333,13 @@ pub fn run_until(
                 base.engine_running[*engine] = false;
             }
         }
-        command = executor.command(t, &o, &sim.state, &base, &command, &model);
+        let state = sim.state;
+        let mut observation = StepObservation {
+            sim: &mut sim,
+            values: &mut o,
+            computed: &mut computed,
+        };
+        command = executor.command(t, &mut observation, &state, &base, &command, &model);
         if executor.stopped().is_some() {
             if step > 1 && (step - 1) % every != 0 {
                 record(&sim.outputs(), &mut flight);
@@ -325,12 +355,15 @@ pub fn run_until(
         executor.freeze_states(&mut sim);
         if step % every == 0 {
             o = sim.outputs_and_keep();
+            computed = VarSet::ALL;
             record(&o, &mut flight);
             if end(&o) {
                 break;
             }
         } else {
-            o = sim.observe_and_keep();
+            // between samples, what the executor asks for (nothing is stale: NaN)
+            o.fill(f64::NAN);
+            computed = VarSet::EMPTY;
         }
     }
     let wall = started.elapsed().as_secs_f64();

@@ -218,6 +218,75 @@ impl Var {
     }
 }
 
+/// A set of vocabulary variables, one bit per [`Var`]: e.g. the variables a
+/// scenario reads, so that an observation computes only those (see
+/// [`crate::dynamics::model::Model::derivatives`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct VarSet(u128);
+
+// one bit per variable
+const _: () = assert!(ALL.len() <= 128);
+
+impl VarSet {
+    /// No variable.
+    pub const EMPTY: VarSet = VarSet(0);
+    /// Every variable of the vocabulary.
+    pub const ALL: VarSet = VarSet::of(ALL);
+
+    /// The set of these variables.
+    pub const fn of(vars: &[Var]) -> VarSet {
+        let mut bits = 0u128;
+        let mut k = 0;
+        while k < vars.len() {
+            bits |= 1u128 << (vars[k] as u32);
+            k += 1;
+        }
+        VarSet(bits)
+    }
+
+    pub fn insert(&mut self, v: Var) {
+        self.0 |= 1u128 << (v as u32);
+    }
+
+    #[inline]
+    pub const fn contains(self, v: Var) -> bool {
+        self.0 & (1u128 << (v as u32)) != 0
+    }
+
+    /// The variables of both sets.
+    #[inline]
+    pub const fn union(self, other: VarSet) -> VarSet {
+        VarSet(self.0 | other.0)
+    }
+
+    /// Whether every variable of `other` is in the set.
+    #[inline]
+    pub const fn contains_all(self, other: VarSet) -> bool {
+        other.0 & !self.0 == 0
+    }
+
+    /// Whether any variable of `other` is in the set.
+    #[inline]
+    pub const fn intersects(self, other: VarSet) -> bool {
+        self.0 & other.0 != 0
+    }
+
+    /// The variables of the set, in code order.
+    pub fn iter(self) -> impl Iterator<Item = Var> {
+        ALL.iter().copied().filter(move |v| self.contains(*v))
+    }
+}
+
+impl FromIterator<Var> for VarSet {
+    fn from_iter<I: IntoIterator<Item = Var>>(vars: I) -> VarSet {
+        let mut set = VarSet::EMPTY;
+        for v in vars {
+            set.insert(v);
+        }
+        set
+    }
+}
+
 impl fmt::Display for Var {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.name())
@@ -277,6 +346,25 @@ mod tests {
         let (lo, hi) = Var::P.range_si();
         assert!((hi - 200.0_f64.to_radians()).abs() < 1e-12 && lo < 0.0);
         assert!((Var::P.display(1.0) - 57.295_779_5).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_var_set_holds_exactly_its_variables() {
+        let set = VarSet::of(&[Var::Time, Var::EnergyRate, Var::Ias]);
+        assert_eq!(
+            set.iter().collect::<Vec<_>>(),
+            vec![Var::Time, Var::Ias, Var::EnergyRate]
+        );
+        assert!(!set.contains(Var::Cas));
+        assert!(set.intersects(VarSet::of(&[Var::Cas, Var::Ias])));
+        assert!(!set.intersects(VarSet::of(&[Var::Cas, Var::Tas])));
+        assert!(set.contains_all(VarSet::of(&[Var::Time, Var::Ias])));
+        assert!(set.contains_all(VarSet::EMPTY));
+        assert!(!set.contains_all(VarSet::of(&[Var::Time, Var::Cas])));
+        assert_eq!(set.union(VarSet::of(&[Var::Cas])).iter().count(), 4);
+        assert_eq!(VarSet::ALL.iter().count(), ALL.len());
+        assert_eq!(VarSet::EMPTY.iter().count(), 0);
+        assert_eq!([Var::Ias, Var::Time].into_iter().collect::<VarSet>(), VarSet::of(&[Var::Time, Var::Ias]));
     }
 
     #[test]

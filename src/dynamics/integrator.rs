@@ -8,9 +8,11 @@
 //! the vocabulary's limits stops with a [`Divergence`] naming the variable,
 //! its value and the time; it never panics.
 
-use super::model::{Controls, Model, N_STATE, Outputs, StatePart, StateVec, ix};
+use super::model::{
+    Controls, FORCE_OUTPUTS, Model, N_STATE, Outputs, StatePart, StateVec, ix,
+};
 use crate::aircraft::{ControlLimit, ControlLimits, MAX_ENGINES};
-use crate::vars::Var;
+use crate::vars::{Var, VarSet};
 
 /// Default integration step, s (100 Hz).
 pub const DEFAULT_DT_S: f64 = 0.01;
@@ -59,13 +61,14 @@ pub struct Simulation<'m> {
     kept: Option<Kept>,
 }
 
-/// A derivative and the time, state and controls it belongs to, with the part
-/// of its evaluation that does not depend on the controls.
+/// An observation's evaluation: the time, state and controls it belongs to, the
+/// part of it that does not depend on the controls, and the derivative (if the
+/// observation evaluated it).
 #[derive(Debug, Clone)]
 struct Kept {
     state: StateVec,
     controls: Controls,
-    derivative: StateVec,
+    derivative: Option<StateVec>,
     part: StatePart,
 }
 
@@ -172,8 +175,8 @@ impl<'m> Simulation<'m> {
             // observed at this very time and state: the same numbers, with the controls
             // the same, or from the observation's control-free part if only they moved
             Some(k) if k.part.time_s == t && k.state == *x => {
-                if k.controls == *u {
-                    k.derivative
+                if let Some(derivative) = k.derivative.filter(|_| k.controls == *u) {
+                    derivative
                 } else if k.controls.wind_gates == u.wind_gates {
                     m.derivatives_with(&k.part, x, u, None, None)
                 } else {
@@ -219,19 +222,45 @@ impl<'m> Simulation<'m> {
     /// moved, the stage reuses the observation's control-free part ([`StatePart`]).
     pub fn observe_and_keep(&mut self) -> Outputs {
         let mut o = [0.0; super::model::N_VARS];
-        let part = self
-            .model
-            .state_part(self.time_s, &self.state, &self.controls.wind_gates);
-        let derivative =
-            self.model
-                .derivatives_with(&part, &self.state, &self.controls, Some(&mut o), None);
-        self.kept = Some(Kept {
-            state: self.state,
-            controls: self.controls,
-            derivative,
-            part,
-        });
+        self.observe_into_and_keep(VarSet::ALL, &mut o);
         o
+    }
+
+    /// [`Simulation::observe_and_keep`] of the variables in `needed` (the others are
+    /// left exact or NaN, see [`Model::derivatives`]), written into `o`. If none of
+    /// them needs the forces ([`FORCE_OUTPUTS`]), the observation is the state part
+    /// of an evaluation only, and the next step's first stage reuses that part. A
+    /// second observation at the same time, state and controls (more variables)
+    /// reuses the state part of the first.
+    pub fn observe_into_and_keep(&mut self, needed: VarSet, o: &mut Outputs) {
+        let model = self.model;
+        let kept = match &mut self.kept {
+            Some(k)
+                if k.part.time_s == self.time_s
+                    && k.state == self.state
+                    && k.controls == self.controls =>
+            {
+                k
+            }
+            // built in place (no copy of the state part)
+            other => other.insert(Kept {
+                state: self.state,
+                controls: self.controls,
+                derivative: None,
+                part: model.state_part(self.time_s, &self.state, &self.controls.wind_gates),
+            }),
+        };
+        if needed.intersects(FORCE_OUTPUTS) {
+            kept.derivative = Some(model.derivatives_with(
+                &kept.part,
+                &kept.state,
+                &kept.controls,
+                Some((o, needed)),
+                None,
+            ));
+        } else {
+            model.state_outputs(&kept.part, &kept.state, &kept.controls, o, needed);
+        }
     }
 
     /// [`Simulation::outputs`] (all variables, geodetic position included), keeping

@@ -20,7 +20,7 @@ use super::wind::{MAX_WIND_GATES, WindField, WindGate, WindSample};
 use crate::aircraft::aero::N_AERO_INPUTS;
 use crate::aircraft::{AeroInput, Aircraft, MAX_ENGINES, MassProperties};
 use crate::units::G0_M_S2;
-use crate::vars::{self, Var};
+use crate::vars::{self, Var, VarSet};
 use nalgebra::{Matrix3, SVector, Vector3};
 
 /// Number of state variables.
@@ -44,6 +44,34 @@ pub const N_VARS: usize = vars::ALL.len();
 pub const GEAR_DOWN_LOCKED: f64 = 0.99;
 /// Values of every vocabulary variable, SI, indexed by `Var as usize`.
 pub type Outputs = [f64; N_VARS];
+/// The output variables the forces and moments enter (accelerations, coefficients,
+/// thrust, gear loads): an observation of any of them needs a full evaluation of the
+/// model ([`Model::derivatives`]); the others come from its state part
+/// ([`Model::state_outputs`]).
+pub const FORCE_OUTPUTS: VarSet = VarSet::of(&[
+    Var::AlphaDot,
+    Var::PDot,
+    Var::QDot,
+    Var::RDot,
+    Var::Nx,
+    Var::Ny,
+    Var::Nz,
+    Var::Cl,
+    Var::Cd,
+    Var::Cy,
+    Var::CRoll,
+    Var::CPitch,
+    Var::CYaw,
+    Var::Lift,
+    Var::Drag,
+    Var::Thrust1,
+    Var::Thrust2,
+    Var::OnGround,
+    Var::LoadNose,
+    Var::LoadLeft,
+    Var::LoadRight,
+    Var::EnergyRate,
+]);
 
 /// Control positions (SI: rad; gear, brakes 0…1; levers −1…1) and engine failures.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -241,9 +269,19 @@ pub fn quat_from_euler(phi: f64, theta: f64, psi: f64) -> [f64; 4] {
 /// Euler angles (φ, θ, ψ) of a body → NED rotation, rad; ψ in [0, 2π).
 pub fn euler_from_dcm(r: &Matrix3<f64>) -> (f64, f64, f64) {
     let phi = r[(2, 1)].atan2(r[(2, 2)]);
-    let theta = (-r[(2, 0)]).clamp(-1.0, 1.0).asin();
-    let psi = r[(1, 0)].atan2(r[(0, 0)]).rem_euclid(std::f64::consts::TAU);
-    (phi, theta, psi)
+    (phi, pitch_from_dcm(r), heading_from_dcm(r))
+}
+
+/// Pitch θ of a body → NED rotation, rad (the θ of [`euler_from_dcm`]).
+#[inline]
+pub fn pitch_from_dcm(r: &Matrix3<f64>) -> f64 {
+    (-r[(2, 0)]).clamp(-1.0, 1.0).asin()
+}
+
+/// Heading ψ of a body → NED rotation in [0, 2π), rad (the ψ of [`euler_from_dcm`]).
+#[inline]
+pub fn heading_from_dcm(r: &Matrix3<f64>) -> f64 {
+    r[(1, 0)].atan2(r[(0, 0)]).rem_euclid(std::f64::consts::TAU)
 }
 
 impl Model {
@@ -302,14 +340,16 @@ impl Model {
         &self.gear_body
     }
 
-    /// State derivative at time `t`; fills `out` (all vocabulary variables)
-    /// and `parts` (force breakdown) when given. Allocates nothing.
+    /// State derivative at time `t`; fills `out` when given (the vocabulary
+    /// variables of its set exactly, the others exactly or NaN; latitude and
+    /// longitude always NaN, see [`Model::outputs`]) and `parts` (force breakdown).
+    /// Allocates nothing.
     pub fn derivatives(
         &self,
         t: f64,
         x: &StateVec,
         u: &Controls,
-        out: Option<&mut Outputs>,
+        out: Option<(&mut Outputs, VarSet)>,
         parts: Option<&mut ForcesMoments>,
     ) -> StateVec {
         let sp = self.state_part(t, x, &u.wind_gates);
@@ -433,19 +473,18 @@ impl Model {
         sp: &StatePart,
         x: &StateVec,
         u: &Controls,
-        out: Option<&mut Outputs>,
+        out: Option<(&mut Outputs, VarSet)>,
         parts: Option<&mut ForcesMoments>,
     ) -> StateVec {
         let ac = &self.aircraft;
         // the state part's fields by name (matrices and the wind by reference: no copies)
         let (pos, vel_b, quat, omega) = (sp.pos, sp.vel_b, sp.quat, sp.omega);
         let (r_nb, r_bn) = (&sp.r_nb, &sp.r_bn);
-        let (h_msl, air, vel_ned, wind) = (sp.h_msl, sp.air, sp.vel_ned, &sp.wind);
+        let (h_msl, vel_ned, wind) = (sp.h_msl, sp.vel_ned, &sp.wind);
         let (wind_b, vel_air_b, tas, v_safe) = (sp.wind_b, sp.vel_air_b, sp.tas, sp.v_safe);
-        let (alpha, beta, qbar, mach, hp) = (sp.alpha, sp.beta, sp.qbar, sp.mach, sp.hp);
+        let (qbar, hp) = (sp.qbar, sp.hp);
         let (spatial_gradient, height_agl) = (sp.spatial_gradient, sp.height_agl);
         let body_from_wind = &sp.body_from_wind;
-        let t = sp.time_s;
         let ground = &self.env.ground;
 
         // aerodynamic inputs: the state's and the controls'
@@ -620,89 +659,38 @@ impl Model {
             };
         }
 
-        if let Some(o) = out {
+        if let Some((o, needed)) = out {
+            self.state_outputs(sp, x, u, o, needed);
+            // the variables of the forces (see `FORCE_OUTPUTS`)
+            let nan = f64::NAN;
             let specific_force = (f_aero + f_thrust + f_gear) / mass;
-            let (phi, theta, psi) = euler_from_dcm(r_nb);
-            let (rx, ry) = ground.runway_xy(&pos);
-            let gs = (vel_ned.x * vel_ned.x + vel_ned.y * vel_ned.y).sqrt();
-            let vel_air_ned = r_nb * vel_air_b;
-            let cas = atmosphere::cas_from_mach(mach, air.pressure_pa);
-            let wind_h = (wind.velocity_ned.x.powi(2) + wind.velocity_ned.y.powi(2)).sqrt();
-            let lowest_gear = self
-                .gear_body
-                .iter()
-                .map(|r| ground.height_m(&(pos + r_nb * r)))
-                .fold(f64::INFINITY, f64::min);
-            let energy_rate =
-                -vel_ned.z + tas * vel_air_b.dot(&(vel_dot - r_bn * wind_dot_ned)) / (v_safe * g);
+            let energy_rate = if needed.contains(Var::EnergyRate) {
+                -vel_ned.z + tas * vel_air_b.dot(&(vel_dot - r_bn * wind_dot_ned)) / (v_safe * g)
+            } else {
+                nan
+            };
+            // coefficients back from the force (includes the tuning increments)
+            let (cl, cd, cy) = if needed.intersects(VarSet::of(&[
+                Var::Cl,
+                Var::Cd,
+                Var::Cy,
+                Var::Lift,
+                Var::Drag,
+            ])) {
+                let f_wind =
+                    body_from_wind.transpose() * f_aero / (qbar * s).max(f64::MIN_POSITIVE);
+                (-f_wind.z, -f_wind.x, f_wind.y)
+            } else {
+                (nan, nan, nan)
+            };
             let set = |o: &mut Outputs, v: Var, value: f64| o[v as usize] = value;
-            set(o, Var::Time, t);
-            set(o, Var::North, pos.x);
-            set(o, Var::East, pos.y);
-            set(o, Var::AltMsl, h_msl);
-            set(o, Var::HeightAgl, height_agl);
-            set(o, Var::PressureAlt, hp);
-            set(
-                o,
-                Var::RadioAlt,
-                if lowest_gear.is_finite() {
-                    lowest_gear
-                } else {
-                    height_agl
-                },
-            );
-            // geodetic position: filled by `outputs` (an ECEF iteration, not needed every step)
-            set(o, Var::Latitude, f64::NAN);
-            set(o, Var::Longitude, f64::NAN);
-            set(o, Var::RunwayX, rx);
-            set(o, Var::RunwayY, ry);
-            set(o, Var::VelNorth, vel_ned.x);
-            set(o, Var::VelEast, vel_ned.y);
-            set(o, Var::VelDown, vel_ned.z);
-            set(o, Var::VerticalSpeed, -vel_ned.z);
-            set(o, Var::GroundSpeed, gs);
-            set(
-                o,
-                Var::Track,
-                if gs > 1.5 {
-                    vel_ned.y.atan2(vel_ned.x).rem_euclid(std::f64::consts::TAU)
-                } else {
-                    psi
-                },
-            );
-            set(o, Var::U, vel_b.x);
-            set(o, Var::V, vel_b.y);
-            set(o, Var::W, vel_b.z);
-            set(o, Var::Tas, tas);
-            set(o, Var::Cas, cas);
-            set(o, Var::Ias, cas);
-            set(o, Var::Eas, atmosphere::eas(tas, air.density_kg_m3));
-            set(o, Var::Mach, mach);
-            set(o, Var::Alpha, alpha);
-            set(o, Var::Beta, beta);
             set(o, Var::AlphaDot, alpha_dot);
-            set(o, Var::Qbar, qbar);
-            set(o, Var::Phi, phi);
-            set(o, Var::Theta, theta);
-            set(o, Var::Psi, psi);
-            set(o, Var::Gamma, (-vel_ned.z).atan2(gs));
-            set(
-                o,
-                Var::GammaAir,
-                (-vel_air_ned.z).atan2((vel_air_ned.x.powi(2) + vel_air_ned.y.powi(2)).sqrt()),
-            );
-            set(o, Var::P, omega.x);
-            set(o, Var::Q, omega.y);
-            set(o, Var::R, omega.z);
             set(o, Var::PDot, omega_dot.x);
             set(o, Var::QDot, omega_dot.y);
             set(o, Var::RDot, omega_dot.z);
             set(o, Var::Nx, specific_force.x);
             set(o, Var::Ny, specific_force.y);
             set(o, Var::Nz, -specific_force.z);
-            // coefficients back from the force (includes the tuning increments)
-            let f_wind = body_from_wind.transpose() * f_aero / (qbar * s).max(f64::MIN_POSITIVE);
-            let (cl, cd, cy) = (-f_wind.z, -f_wind.x, f_wind.y);
             set(o, Var::Cl, cl);
             set(o, Var::Cd, cd);
             set(o, Var::Cy, cy);
@@ -711,47 +699,8 @@ impl Model {
             set(o, Var::CYaw, cn);
             set(o, Var::Lift, cl * qbar * s);
             set(o, Var::Drag, cd * qbar * s);
-            set(o, Var::Elevator, u.elevator);
-            set(o, Var::Aileron, u.aileron);
-            set(o, Var::Rudder, u.rudder);
-            set(o, Var::Flap, u.flap);
-            set(o, Var::Gear, u.gear);
-            set(o, Var::Spoiler, u.spoiler);
-            set(o, Var::Airbrake, u.airbrake);
-            set(o, Var::BrakeLeft, u.brake_left);
-            set(o, Var::BrakeRight, u.brake_right);
-            set(o, Var::Steering, u.steering);
-            set(o, Var::Throttle1, u.throttle[0]);
-            set(o, Var::Throttle2, u.throttle[1]);
-            set(o, Var::Trim, 0.0);
             set(o, Var::Thrust1, thrusts[0]);
             set(o, Var::Thrust2, thrusts[1]);
-            set(o, Var::Power1, x[ix::SPOOL]);
-            set(o, Var::Power2, x[ix::SPOOL + 1]);
-            set(o, Var::Running1, f64::from(u8::from(u.engine_running[0])));
-            set(o, Var::Running2, f64::from(u8::from(u.engine_running[1])));
-            set(o, Var::WindNorth, wind.velocity_ned.x);
-            set(o, Var::WindEast, wind.velocity_ned.y);
-            set(o, Var::WindDown, wind.velocity_ned.z);
-            set(o, Var::WindSpeed, wind_h);
-            set(
-                o,
-                Var::WindFrom,
-                if wind_h > 0.0 {
-                    (-wind.velocity_ned.y)
-                        .atan2(-wind.velocity_ned.x)
-                        .rem_euclid(std::f64::consts::TAU)
-                } else {
-                    0.0
-                },
-            );
-            set(o, Var::Density, air.density_kg_m3);
-            set(o, Var::StaticPressure, air.pressure_pa);
-            set(o, Var::Temperature, air.temperature_k);
-            set(o, Var::RainIntensity, u.rain);
-            set(o, Var::RunwayMu, u.runway_mu.unwrap_or(ground.runway.mu));
-            set(o, Var::Mass, mass);
-            set(o, Var::CgX, self.mass.cg_m.x);
             set(
                 o,
                 Var::OnGround,
@@ -760,14 +709,183 @@ impl Model {
             set(o, Var::LoadNose, loads[0]);
             set(o, Var::LoadLeft, loads[1]);
             set(o, Var::LoadRight, loads[2]);
-            set(
-                o,
-                Var::EnergyHeight,
-                height_agl + tas * tas / (2.0 * G0_M_S2),
-            );
             set(o, Var::EnergyRate, energy_rate);
         }
         dx
+    }
+
+    /// The variables of [`Model::derivatives`]'s `out` that the forces do not enter
+    /// (all but [`FORCE_OUTPUTS`]), from the state part `sp` of an evaluation at state
+    /// `x` with controls `u`: those in `needed` exactly, the others exactly or NaN;
+    /// latitude and longitude NaN. The derived ones (atan2, asin, pow, square roots)
+    /// are computed only when asked for.
+    #[inline(always)]
+    pub fn state_outputs(
+        &self,
+        sp: &StatePart,
+        x: &StateVec,
+        u: &Controls,
+        o: &mut Outputs,
+        needed: VarSet,
+    ) {
+        let (pos, vel_b, omega, r_nb) = (&sp.pos, &sp.vel_b, &sp.omega, &sp.r_nb);
+        let (vel_ned, wind, air) = (&sp.vel_ned, &sp.wind, &sp.air);
+        let (tas, mach, height_agl) = (sp.tas, sp.mach, sp.height_agl);
+        let ground = &self.env.ground;
+        let nan = f64::NAN;
+        let wants = |vars: VarSet| needed.intersects(vars);
+        // φ as the state part computed it for the aerodynamics (the same expression)
+        let phi = sp.inputs[AeroInput::Phi as usize];
+        let theta = if needed.contains(Var::Theta) {
+            pitch_from_dcm(r_nb)
+        } else {
+            nan
+        };
+        let (rx, ry) = if wants(VarSet::of(&[Var::RunwayX, Var::RunwayY])) {
+            ground.runway_xy(pos)
+        } else {
+            (nan, nan)
+        };
+        let gs = if wants(VarSet::of(&[Var::GroundSpeed, Var::Track, Var::Gamma])) {
+            (vel_ned.x * vel_ned.x + vel_ned.y * vel_ned.y).sqrt()
+        } else {
+            nan
+        };
+        // the track of an airplane (nearly) at rest is its heading
+        let track_is_heading = needed.contains(Var::Track) && !(gs > 1.5);
+        let psi = if needed.contains(Var::Psi) || track_is_heading {
+            heading_from_dcm(r_nb)
+        } else {
+            nan
+        };
+        let track = if track_is_heading {
+            psi
+        } else if needed.contains(Var::Track) {
+            vel_ned.y.atan2(vel_ned.x).rem_euclid(std::f64::consts::TAU)
+        } else {
+            nan
+        };
+        let gamma = if needed.contains(Var::Gamma) {
+            (-vel_ned.z).atan2(gs)
+        } else {
+            nan
+        };
+        let gamma_air = if needed.contains(Var::GammaAir) {
+            let vel_air_ned = r_nb * sp.vel_air_b;
+            (-vel_air_ned.z).atan2((vel_air_ned.x.powi(2) + vel_air_ned.y.powi(2)).sqrt())
+        } else {
+            nan
+        };
+        let cas = if wants(VarSet::of(&[Var::Cas, Var::Ias])) {
+            atmosphere::cas_from_mach(mach, air.pressure_pa)
+        } else {
+            nan
+        };
+        let eas = if needed.contains(Var::Eas) {
+            atmosphere::eas(tas, air.density_kg_m3)
+        } else {
+            nan
+        };
+        let wind_h = if wants(VarSet::of(&[Var::WindSpeed, Var::WindFrom])) {
+            (wind.velocity_ned.x.powi(2) + wind.velocity_ned.y.powi(2)).sqrt()
+        } else {
+            nan
+        };
+        let wind_from = if !needed.contains(Var::WindFrom) {
+            nan
+        } else if wind_h > 0.0 {
+            (-wind.velocity_ned.y)
+                .atan2(-wind.velocity_ned.x)
+                .rem_euclid(std::f64::consts::TAU)
+        } else {
+            0.0
+        };
+        let radio_alt = if needed.contains(Var::RadioAlt) {
+            let lowest_gear = self
+                .gear_body
+                .iter()
+                .map(|r| ground.height_m(&(pos + r_nb * r)))
+                .fold(f64::INFINITY, f64::min);
+            if lowest_gear.is_finite() {
+                lowest_gear
+            } else {
+                height_agl
+            }
+        } else {
+            nan
+        };
+        let set = |o: &mut Outputs, v: Var, value: f64| o[v as usize] = value;
+        set(o, Var::Time, sp.time_s);
+        set(o, Var::North, pos.x);
+        set(o, Var::East, pos.y);
+        set(o, Var::AltMsl, sp.h_msl);
+        set(o, Var::HeightAgl, height_agl);
+        set(o, Var::PressureAlt, sp.hp);
+        set(o, Var::RadioAlt, radio_alt);
+        // geodetic position: filled by `outputs` (an ECEF iteration, not needed every step)
+        set(o, Var::Latitude, nan);
+        set(o, Var::Longitude, nan);
+        set(o, Var::RunwayX, rx);
+        set(o, Var::RunwayY, ry);
+        set(o, Var::VelNorth, vel_ned.x);
+        set(o, Var::VelEast, vel_ned.y);
+        set(o, Var::VelDown, vel_ned.z);
+        set(o, Var::VerticalSpeed, -vel_ned.z);
+        set(o, Var::GroundSpeed, gs);
+        set(o, Var::Track, track);
+        set(o, Var::U, vel_b.x);
+        set(o, Var::V, vel_b.y);
+        set(o, Var::W, vel_b.z);
+        set(o, Var::Tas, tas);
+        set(o, Var::Cas, cas);
+        set(o, Var::Ias, cas);
+        set(o, Var::Eas, eas);
+        set(o, Var::Mach, mach);
+        set(o, Var::Alpha, sp.alpha);
+        set(o, Var::Beta, sp.beta);
+        set(o, Var::Qbar, sp.qbar);
+        set(o, Var::Phi, phi);
+        set(o, Var::Theta, theta);
+        set(o, Var::Psi, psi);
+        set(o, Var::Gamma, gamma);
+        set(o, Var::GammaAir, gamma_air);
+        set(o, Var::P, omega.x);
+        set(o, Var::Q, omega.y);
+        set(o, Var::R, omega.z);
+        set(o, Var::Elevator, u.elevator);
+        set(o, Var::Aileron, u.aileron);
+        set(o, Var::Rudder, u.rudder);
+        set(o, Var::Flap, u.flap);
+        set(o, Var::Gear, u.gear);
+        set(o, Var::Spoiler, u.spoiler);
+        set(o, Var::Airbrake, u.airbrake);
+        set(o, Var::BrakeLeft, u.brake_left);
+        set(o, Var::BrakeRight, u.brake_right);
+        set(o, Var::Steering, u.steering);
+        set(o, Var::Throttle1, u.throttle[0]);
+        set(o, Var::Throttle2, u.throttle[1]);
+        set(o, Var::Trim, 0.0);
+        set(o, Var::Power1, x[ix::SPOOL]);
+        set(o, Var::Power2, x[ix::SPOOL + 1]);
+        set(o, Var::Running1, f64::from(u8::from(u.engine_running[0])));
+        set(o, Var::Running2, f64::from(u8::from(u.engine_running[1])));
+        set(o, Var::WindNorth, wind.velocity_ned.x);
+        set(o, Var::WindEast, wind.velocity_ned.y);
+        set(o, Var::WindDown, wind.velocity_ned.z);
+        set(o, Var::WindSpeed, wind_h);
+        set(o, Var::WindFrom, wind_from);
+        set(o, Var::Density, air.density_kg_m3);
+        set(o, Var::StaticPressure, air.pressure_pa);
+        set(o, Var::Temperature, air.temperature_k);
+        set(o, Var::RainIntensity, u.rain);
+        set(o, Var::RunwayMu, u.runway_mu.unwrap_or(ground.runway.mu));
+        set(o, Var::Mass, self.mass.mass_kg);
+        set(o, Var::CgX, self.mass.cg_m.x);
+        set(
+            o,
+            Var::EnergyHeight,
+            height_agl + tas * tas / (2.0 * G0_M_S2),
+        );
     }
 
     /// All vocabulary variables at a state.
@@ -791,7 +909,7 @@ impl Model {
     /// are NaN): what the scenario executor observes after each step.
     pub fn observe(&self, t: f64, x: &StateVec, u: &Controls) -> Outputs {
         let mut o = [0.0; N_VARS];
-        self.derivatives(t, x, u, Some(&mut o), None);
+        self.derivatives(t, x, u, Some((&mut o, VarSet::ALL)), None);
         o
     }
 

@@ -83,6 +83,13 @@ pub struct ObserverRun {
 }
 
 impl ObserverRun {
+    /// Whether an observation is due at `t_s` (`half_step_s` absorbs the rounding
+    /// of the observation times to the integration step grid).
+    #[inline]
+    pub fn is_due(&self, t_s: f64, half_step_s: f64) -> bool {
+        !(t_s + half_step_s < self.next_observation_s)
+    }
+
     /// Restarts the observer (when its observer process opens).
     pub fn reset(&mut self, t_s: f64) {
         *self = ObserverRun {
@@ -103,7 +110,7 @@ impl ElementaryObserver {
         goal: f64,
         half_step_s: f64,
     ) -> f64 {
-        if t_s + half_step_s < run.next_observation_s {
+        if !run.is_due(t_s, half_step_s) {
             return run.error;
         }
         run.next_observation_s = t_s + self.step_s;

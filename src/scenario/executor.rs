@@ -12,9 +12,26 @@ use crate::dynamics::model::{Controls, Model, Outputs, StateVec, ix};
 use crate::dynamics::wind::{MAX_WIND_GATES, WindGate};
 use crate::dynamics::{Divergence, Simulation};
 use crate::pilot::{Action, Goal, ObserverRun, TaskRun};
-use crate::vars::Var;
+use crate::vars::{Var, VarSet};
 use nalgebra::Vector3;
 use serde::Serialize;
+
+/// What the executor observes: the vocabulary variables at the time and state of
+/// its command. It asks for the variables it is about to read, so that an
+/// observation can compute only those ([`crate::simulate`] evaluates the model as
+/// far as asked).
+pub trait Observation {
+    /// The values, the variables of `vars` among them exact (the others may be
+    /// stale or NaN: not to be read).
+    fn values_of(&mut self, vars: VarSet) -> &Outputs;
+}
+
+/// All variables, computed beforehand.
+impl Observation for Outputs {
+    fn values_of(&mut self, _vars: VarSet) -> &Outputs {
+        self
+    }
+}
 
 /// A process state change, for the process log.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -101,6 +118,8 @@ pub struct Executor<'s> {
     task_procs: Vec<usize>,
     state_freeze_procs: Vec<usize>,
     other_procs: Vec<usize>,
+    /// The variables each event reads from the observation (criterion and memorised).
+    event_reads: Vec<VarSet>,
 }
 
 impl<'s> Executor<'s> {
@@ -135,7 +154,18 @@ impl<'s> Executor<'s> {
                 .filter(|&k| pick(&scenario.processes[k].kind))
                 .collect()
         };
+        let event_reads = scenario
+            .events
+            .iter()
+            .map(|e| {
+                e.criterion
+                    .variables()
+                    .chain(e.memorize.iter().copied())
+                    .collect()
+            })
+            .collect();
         Executor {
+            event_reads,
             observer_procs: of_kind(|k| matches!(k, Kind::Observer(_))),
             task_procs: of_kind(|k| matches!(k, Kind::Task(_))),
             state_freeze_procs: of_kind(|k| matches!(k, Kind::Freeze(FreezeTarget::State(_)))),
@@ -190,7 +220,7 @@ impl<'s> Executor<'s> {
     pub fn command(
         &mut self,
         t: f64,
-        o: &Outputs,
+        obs: &mut impl Observation,
         state: &StateVec,
         base: &Controls,
         previous: &Controls,
@@ -205,6 +235,13 @@ impl<'s> Executor<'s> {
                 continue;
             }
             let pre = e.if_event.is_none_or(|j| self.events[j].happened());
+            // only an event looked for with its precondition met reads its variables
+            let looked_for = pre && self.events[i].state == EventState::NotRecognized;
+            let o = obs.values_of(if looked_for {
+                self.event_reads[i]
+            } else {
+                VarSet::EMPTY
+            });
             if event::update(e, &mut self.events[i], t, o, pre, self.half_step_s) {
                 self.log.events.push(Recognition {
                     event: e.id.clone(),
@@ -357,7 +394,8 @@ impl<'s> Executor<'s> {
                             }
                             Mode::Thr => {
                                 reached = false;
-                                let err = goal - o[Var::Ias as usize];
+                                let ias = obs.values_of(VarSet::of(&[Var::Ias]))[Var::Ias as usize];
+                                let err = goal - ias;
                                 let deadband = 0.5;
                                 let dir = if err > deadband {
                                     1.0
@@ -407,13 +445,31 @@ impl<'s> Executor<'s> {
                 _ => {}
             }
         }
-        // observers observe; tasks move their controls
+        // observers observe (those with an observation due: the others would only
+        // repeat their error); tasks move their controls
+        let mut due = VarSet::EMPTY;
+        for &k in &self.observer_procs {
+            if self.procs[k].state() != ProcessState::Active {
+                continue;
+            }
+            if let Kind::Observer(list) = &sc.processes[k].kind {
+                for (eo, run) in list.iter().zip(&self.procs[k].observers) {
+                    if run.is_due(t, self.half_step_s) {
+                        due.insert(eo.variable);
+                    }
+                }
+            }
+        }
+        let o = obs.values_of(due);
         for &k in &self.observer_procs {
             if self.procs[k].state() != ProcessState::Active {
                 continue;
             }
             if let Kind::Observer(list) = &sc.processes[k].kind {
                 for (j, eo) in list.iter().enumerate() {
+                    if !self.procs[k].observers[j].is_due(t, self.half_step_s) {
+                        continue;
+                    }
                     let x = o[eo.variable as usize];
                     let goal = match eo.goal {
                         Goal::Constant(g) => Some(g),

@@ -185,7 +185,8 @@ impl<'m> Simulation<'m> {
             }
             _ => m.derivatives(t, x, u, None, None),
         };
-        self.kept = None;
+        // (the kept evaluation stays: it belongs to this time and state only, and an
+        // observation of a later point overwrites it)
         let k2 = m.derivatives(t + 0.5 * dt, &(x + k1 * (0.5 * dt)), u, None, None);
         let k3 = m.derivatives(t + 0.5 * dt, &(x + k2 * (0.5 * dt)), u, None, None);
         let k4 = m.derivatives(t + dt, &(x + k3 * dt), u, None, None);
@@ -242,8 +243,15 @@ impl<'m> Simulation<'m> {
             {
                 k
             }
-            // built in place (no copy of the state part)
-            other => other.insert(Kept {
+            // an earlier point's: overwritten in place (no copy of a new one)
+            Some(k) => {
+                k.state = self.state;
+                k.controls = self.controls;
+                k.derivative = None;
+                k.part = model.state_part(self.time_s, &self.state, &self.controls.wind_gates);
+                k
+            }
+            None => self.kept.insert(Kept {
                 state: self.state,
                 controls: self.controls,
                 derivative: None,

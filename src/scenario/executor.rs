@@ -108,6 +108,10 @@ pub struct Executor<'s> {
     stop: Option<(String, f64)>,
     /// A process opened, closed, froze or resumed since arbitration last ran.
     dirty: bool,
+    /// The controls of the processes that have opened (each once), and whether a
+    /// process changed state since that list was made.
+    taken_over: Vec<ControlId>,
+    taken_over_stale: bool,
     /// For each task process and each of its controls: the (observer process,
     /// elementary observer) pairs that feed it.
     feeds: Vec<Vec<Vec<(usize, usize)>>>,
@@ -177,6 +181,11 @@ impl<'s> Executor<'s> {
             half_step_s: 0.5 * dt_s,
             stop: None,
             dirty: false,
+            // room for every control of every process: no allocation during the run
+            taken_over: Vec::with_capacity(
+                scenario.processes.iter().map(|p| p.controls().len()).sum(),
+            ),
+            taken_over_stale: true,
             feeds,
         }
     }
@@ -203,6 +212,7 @@ impl<'s> Executor<'s> {
         }
         self.procs[k].state = Some(to);
         self.dirty = true;
+        self.taken_over_stale = true;
         let p = &self.scenario.processes[k];
         self.log.processes.push(Transition {
             time_s: t,
@@ -230,13 +240,15 @@ impl<'s> Executor<'s> {
         let dt = 2.0 * self.half_step_s;
         // 1. events
         for (i, e) in sc.events.iter().enumerate() {
-            if self.events[i].state == EventState::Recognized {
-                // recognised for good: nothing more to do (event::update returns at once)
+            let st = self.events[i].state;
+            let pre = e.if_event.is_none_or(|j| self.events[j].happened());
+            if st == EventState::Recognized || (st == EventState::NotRecognized && !pre) {
+                // recognised for good, or not looked for yet: nothing to do
+                // (event::update would return at once)
                 continue;
             }
-            let pre = e.if_event.is_none_or(|j| self.events[j].happened());
             // only an event looked for with its precondition met reads its variables
-            let looked_for = pre && self.events[i].state == EventState::NotRecognized;
+            let looked_for = st == EventState::NotRecognized;
             let o = obs.values_of(if looked_for {
                 self.event_reads[i]
             } else {
@@ -322,12 +334,21 @@ impl<'s> Executor<'s> {
         // 4. the command
         let mut cmd = *base;
         // controls a process has taken over keep their last commanded value when it closes
-        for (k, p) in sc.processes.iter().enumerate() {
-            if self.procs[k].state() != ProcessState::NotOpen {
-                for c in p.controls() {
-                    c.set(&mut cmd, c.get(previous));
+        if self.taken_over_stale {
+            self.taken_over.clear();
+            for (k, p) in sc.processes.iter().enumerate() {
+                if self.procs[k].state() != ProcessState::NotOpen {
+                    for c in p.controls() {
+                        if !self.taken_over.contains(c) {
+                            self.taken_over.push(*c);
+                        }
+                    }
                 }
             }
+            self.taken_over_stale = false;
+        }
+        for c in &self.taken_over {
+            c.set(&mut cmd, c.get(previous));
         }
         cmd.rain = previous.rain;
         cmd.runway_mu = previous.runway_mu;

@@ -198,6 +198,13 @@ impl TaskRun {
 }
 
 impl Task {
+    /// Whether the update of control `k` is due at `t_s` (else [`Task::update`]
+    /// ignores its rate and offset).
+    #[inline]
+    pub fn is_due(&self, run: &TaskRun, k: usize, t_s: f64, half_step_s: f64) -> bool {
+        t_s + half_step_s >= run.next_update_s[k]
+    }
+
     /// When the update of control `k` is due: adds Δ · `rate` to its integrated part
     /// and `offset` (the proportional part) on top, within the task's limits.
     /// Returns its value.
@@ -210,7 +217,7 @@ impl Task {
         offset: f64,
         half_step_s: f64,
     ) -> f64 {
-        if t_s + half_step_s >= run.next_update_s[k] {
+        if self.is_due(run, k, t_s, half_step_s) {
             let (lo, hi) = self.limits[k];
             if run.bumpless[k] {
                 run.integral[k] = run.values[k] - offset;

@@ -112,6 +112,8 @@ pub struct Executor<'s> {
     /// process changed state since that list was made.
     taken_over: Vec<ControlId>,
     taken_over_stale: bool,
+    /// The processes whose source event has been recognised that have not opened yet.
+    pending_opens: usize,
     /// For each task process and each of its controls: the (observer process,
     /// elementary observer) pairs that feed it.
     feeds: Vec<Vec<Vec<(usize, usize)>>>,
@@ -186,6 +188,7 @@ impl<'s> Executor<'s> {
                 scenario.processes.iter().map(|p| p.controls().len()).sum(),
             ),
             taken_over_stale: true,
+            pending_opens: 0,
             feeds,
         }
     }
@@ -239,6 +242,7 @@ impl<'s> Executor<'s> {
         let sc = self.scenario;
         let dt = 2.0 * self.half_step_s;
         // 1. events
+        let mut recognized_now = false;
         for (i, e) in sc.events.iter().enumerate() {
             let st = self.events[i].state;
             let pre = e.if_event.is_none_or(|j| self.events[j].happened());
@@ -255,6 +259,7 @@ impl<'s> Executor<'s> {
                 VarSet::EMPTY
             });
             if event::update(e, &mut self.events[i], t, o, pre, self.half_step_s) {
+                recognized_now = true;
                 self.log.events.push(Recognition {
                     event: e.id.clone(),
                     name: e.name.clone(),
@@ -266,8 +271,13 @@ impl<'s> Executor<'s> {
                 }
             }
         }
-        // 2. opening and closing
+        // 2. opening and closing: a process opens or closes when its source or target
+        // event is just recognised (now), or when its delayed opening is due
+        let may_open_or_close = recognized_now || self.pending_opens > 0;
         for k in 0..sc.processes.len() {
+            if !may_open_or_close {
+                break;
+            }
             let p = &sc.processes[k];
             let st = self.procs[k].state();
             if st == ProcessState::NotOpen {
@@ -275,10 +285,12 @@ impl<'s> Executor<'s> {
                     && self.events[p.from].state == EventState::JustRecognized
                 {
                     self.procs[k].open_at = Some(t + p.delay_s);
+                    self.pending_opens += 1;
                 }
                 if let Some(at) = self.procs[k].open_at
                     && t + self.half_step_s >= at
                 {
+                    self.pending_opens -= 1;
                     self.open(k, t, state, previous);
                     let reason = format!("source event {} recognised", sc.events[p.from].id);
                     self.transition(k, t, ProcessState::Active, &reason);
@@ -515,7 +527,9 @@ impl<'s> Executor<'s> {
             }
             for (ci, c) in task.controls.iter().enumerate() {
                 let (mut rate, mut offset) = (0.0, 0.0);
-                for &(j, m) in &self.feeds[k][ci] {
+                // the observers' errors count only when the update is due
+                let due = task.is_due(&self.procs[k].task, ci, t, self.half_step_s);
+                for &(j, m) in self.feeds[k][ci].iter().filter(|_| due) {
                     if self.procs[j].state() != ProcessState::Active {
                         continue;
                     }

@@ -114,6 +114,11 @@ pub struct Executor<'s> {
     taken_over_stale: bool,
     /// The processes whose source event has been recognised that have not opened yet.
     pending_opens: usize,
+    /// The events not recognised for good (ascending: the order of work).
+    live_events: Vec<usize>,
+    /// The (observer process, elementary observer) pairs with an observation due
+    /// now (room for all of them: no allocation during the run).
+    due_observers: Vec<(usize, usize)>,
     /// For each task process and each of its controls: the (observer process,
     /// elementary observer) pairs that feed it.
     feeds: Vec<Vec<Vec<(usize, usize)>>>,
@@ -189,6 +194,17 @@ impl<'s> Executor<'s> {
             ),
             taken_over_stale: true,
             pending_opens: 0,
+            live_events: (0..scenario.events.len()).collect(),
+            due_observers: Vec::with_capacity(
+                scenario
+                    .processes
+                    .iter()
+                    .map(|p| match &p.kind {
+                        Kind::Observer(list) => list.len(),
+                        _ => 0,
+                    })
+                    .sum(),
+            ),
             feeds,
         }
     }
@@ -243,7 +259,10 @@ impl<'s> Executor<'s> {
         let dt = 2.0 * self.half_step_s;
         // 1. events
         let mut recognized_now = false;
-        for (i, e) in sc.events.iter().enumerate() {
+        let mut recognized_for_good = false;
+        for w in 0..self.live_events.len() {
+            let i = self.live_events[w];
+            let e = &sc.events[i];
             let st = self.events[i].state;
             let pre = e.if_event.is_none_or(|j| self.events[j].happened());
             if st == EventState::Recognized || (st == EventState::NotRecognized && !pre) {
@@ -258,7 +277,9 @@ impl<'s> Executor<'s> {
             } else {
                 VarSet::EMPTY
             });
-            if event::update(e, &mut self.events[i], t, o, pre, self.half_step_s) {
+            let just = event::update(e, &mut self.events[i], t, o, pre, self.half_step_s);
+            recognized_for_good |= self.events[i].state == EventState::Recognized;
+            if just {
                 recognized_now = true;
                 self.log.events.push(Recognition {
                     event: e.id.clone(),
@@ -270,6 +291,11 @@ impl<'s> Executor<'s> {
                     self.stop = Some((e.id.clone(), t));
                 }
             }
+        }
+        if recognized_for_good {
+            let events = &self.events;
+            self.live_events
+                .retain(|&i| events[i].state != EventState::Recognized);
         }
         // 2. opening and closing: a process opens or closes when its source or target
         // event is just recognised (now), or when its delayed opening is due
@@ -481,28 +507,26 @@ impl<'s> Executor<'s> {
         // observers observe (those with an observation due: the others would only
         // repeat their error); tasks move their controls
         let mut due = VarSet::EMPTY;
+        self.due_observers.clear();
         for &k in &self.observer_procs {
             if self.procs[k].state() != ProcessState::Active {
                 continue;
             }
             if let Kind::Observer(list) = &sc.processes[k].kind {
-                for (eo, run) in list.iter().zip(&self.procs[k].observers) {
+                for (j, (eo, run)) in list.iter().zip(&self.procs[k].observers).enumerate() {
                     if run.is_due(t, self.half_step_s) {
                         due.insert(eo.variable);
+                        self.due_observers.push((k, j));
                     }
                 }
             }
         }
-        let o = obs.values_of(due);
-        for &k in &self.observer_procs {
-            if self.procs[k].state() != ProcessState::Active {
-                continue;
-            }
-            if let Kind::Observer(list) = &sc.processes[k].kind {
-                for (j, eo) in list.iter().enumerate() {
-                    if !self.procs[k].observers[j].is_due(t, self.half_step_s) {
-                        continue;
-                    }
+        if !self.due_observers.is_empty() {
+            let o = obs.values_of(due);
+            for d in 0..self.due_observers.len() {
+                let (k, j) = self.due_observers[d];
+                if let Kind::Observer(list) = &sc.processes[k].kind {
+                    let eo = &list[j];
                     let x = o[eo.variable as usize];
                     let goal = match eo.goal {
                         Goal::Constant(g) => Some(g),

@@ -364,7 +364,10 @@ mod tests {
         assert_eq!(set.union(VarSet::of(&[Var::Cas])).iter().count(), 4);
         assert_eq!(VarSet::ALL.iter().count(), ALL.len());
         assert_eq!(VarSet::EMPTY.iter().count(), 0);
-        assert_eq!([Var::Ias, Var::Time].into_iter().collect::<VarSet>(), VarSet::of(&[Var::Time, Var::Ias]));
+        assert_eq!(
+            [Var::Ias, Var::Time].into_iter().collect::<VarSet>(),
+            VarSet::of(&[Var::Time, Var::Ias])
+        );
     }
 
     #[test]

@@ -66,7 +66,11 @@ fn each_seed_scenario_flies_the_same_flight_as_with_the_full_observation() {
                 );
             }
         }
-        assert!(flight.rows.len() > 100, "{name}: {} samples", flight.rows.len());
+        assert!(
+            flight.rows.len() > 100,
+            "{name}: {} samples",
+            flight.rows.len()
+        );
     }
 }
 

@@ -8,9 +8,7 @@
 //! the vocabulary's limits stops with a [`Divergence`] naming the variable,
 //! its value and the time; it never panics.
 
-use super::model::{
-    Controls, FORCE_OUTPUTS, Model, N_STATE, Outputs, StatePart, StateVec, ix,
-};
+use super::model::{Controls, FORCE_OUTPUTS, Model, N_STATE, Outputs, StatePart, StateVec, ix};
 use crate::aircraft::{ControlLimit, ControlLimits, MAX_ENGINES};
 use crate::vars::{Var, VarSet};
 

@@ -752,18 +752,18 @@ impl Model {
             nan
         };
         // the track of an airplane (nearly) at rest is its heading
-        let track_is_heading = needed.contains(Var::Track) && !(gs > 1.5);
-        let psi = if needed.contains(Var::Psi) || track_is_heading {
+        let moving = gs > 1.5;
+        let psi = if needed.contains(Var::Psi) || (needed.contains(Var::Track) && !moving) {
             heading_from_dcm(r_nb)
         } else {
             nan
         };
-        let track = if track_is_heading {
-            psi
-        } else if needed.contains(Var::Track) {
+        let track = if !needed.contains(Var::Track) {
+            nan
+        } else if moving {
             vel_ned.y.atan2(vel_ned.x).rem_euclid(std::f64::consts::TAU)
         } else {
-            nan
+            psi
         };
         let gamma = if needed.contains(Var::Gamma) {
             (-vel_ned.z).atan2(gs)

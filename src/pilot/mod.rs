@@ -83,11 +83,11 @@ pub struct ObserverRun {
 }
 
 impl ObserverRun {
-    /// Whether an observation is due at `t_s` (`half_step_s` absorbs the rounding
-    /// of the observation times to the integration step grid).
+    /// Whether the observer waits at `t_s` for its next observation (none is due;
+    /// `half_step_s` absorbs the rounding of the observation times to the step grid).
     #[inline]
-    pub fn is_due(&self, t_s: f64, half_step_s: f64) -> bool {
-        !(t_s + half_step_s < self.next_observation_s)
+    pub fn waits(&self, t_s: f64, half_step_s: f64) -> bool {
+        t_s + half_step_s < self.next_observation_s
     }
 
     /// Restarts the observer (when its observer process opens).
@@ -110,7 +110,7 @@ impl ElementaryObserver {
         goal: f64,
         half_step_s: f64,
     ) -> f64 {
-        if !run.is_due(t_s, half_step_s) {
+        if run.waits(t_s, half_step_s) {
             return run.error;
         }
         run.next_observation_s = t_s + self.step_s;

@@ -514,7 +514,7 @@ impl<'s> Executor<'s> {
             }
             if let Kind::Observer(list) = &sc.processes[k].kind {
                 for (j, (eo, run)) in list.iter().zip(&self.procs[k].observers).enumerate() {
-                    if run.is_due(t, self.half_step_s) {
+                    if !run.waits(t, self.half_step_s) {
                         due.insert(eo.variable);
                         self.due_observers.push((k, j));
                     }

@@ -83,6 +83,13 @@ pub struct ObserverRun {
 }
 
 impl ObserverRun {
+    /// Whether the observer waits at `t_s` for its next observation (none is due;
+    /// `half_step_s` absorbs the rounding of the observation times to the step grid).
+    #[inline]
+    pub fn waits(&self, t_s: f64, half_step_s: f64) -> bool {
+        t_s + half_step_s < self.next_observation_s
+    }
+
     /// Restarts the observer (when its observer process opens).
     pub fn reset(&mut self, t_s: f64) {
         *self = ObserverRun {
@@ -103,7 +110,7 @@ impl ElementaryObserver {
         goal: f64,
         half_step_s: f64,
     ) -> f64 {
-        if t_s + half_step_s < run.next_observation_s {
+        if run.waits(t_s, half_step_s) {
             return run.error;
         }
         run.next_observation_s = t_s + self.step_s;
@@ -191,6 +198,13 @@ impl TaskRun {
 }
 
 impl Task {
+    /// Whether the update of control `k` is due at `t_s` (else [`Task::update`]
+    /// ignores its rate and offset).
+    #[inline]
+    pub fn is_due(&self, run: &TaskRun, k: usize, t_s: f64, half_step_s: f64) -> bool {
+        t_s + half_step_s >= run.next_update_s[k]
+    }
+
     /// When the update of control `k` is due: adds Δ · `rate` to its integrated part
     /// and `offset` (the proportional part) on top, within the task's limits.
     /// Returns its value.
@@ -203,7 +217,7 @@ impl Task {
         offset: f64,
         half_step_s: f64,
     ) -> f64 {
-        if t_s + half_step_s >= run.next_update_s[k] {
+        if self.is_due(run, k, t_s, half_step_s) {
             let (lo, hi) = self.limits[k];
             if run.bumpless[k] {
                 run.integral[k] = run.values[k] - offset;

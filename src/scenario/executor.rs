@@ -12,9 +12,26 @@ use crate::dynamics::model::{Controls, Model, Outputs, StateVec, ix};
 use crate::dynamics::wind::{MAX_WIND_GATES, WindGate};
 use crate::dynamics::{Divergence, Simulation};
 use crate::pilot::{Action, Goal, ObserverRun, TaskRun};
-use crate::vars::Var;
+use crate::vars::{Var, VarSet};
 use nalgebra::Vector3;
 use serde::Serialize;
+
+/// What the executor observes: the vocabulary variables at the time and state of
+/// its command. It asks for the variables it is about to read, so that an
+/// observation can compute only those ([`crate::simulate`] evaluates the model as
+/// far as asked).
+pub trait Observation {
+    /// The values, the variables of `vars` among them exact (the others may be
+    /// stale or NaN: not to be read).
+    fn values_of(&mut self, vars: VarSet) -> &Outputs;
+}
+
+/// All variables, computed beforehand.
+impl Observation for Outputs {
+    fn values_of(&mut self, _vars: VarSet) -> &Outputs {
+        self
+    }
+}
 
 /// A process state change, for the process log.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -91,6 +108,17 @@ pub struct Executor<'s> {
     stop: Option<(String, f64)>,
     /// A process opened, closed, froze or resumed since arbitration last ran.
     dirty: bool,
+    /// The controls of the processes that have opened (each once), and whether a
+    /// process changed state since that list was made.
+    taken_over: Vec<ControlId>,
+    taken_over_stale: bool,
+    /// The processes whose source event has been recognised that have not opened yet.
+    pending_opens: usize,
+    /// The events not recognised for good (ascending: the order of work).
+    live_events: Vec<usize>,
+    /// The (observer process, elementary observer) pairs with an observation due
+    /// now (room for all of them: no allocation during the run).
+    due_observers: Vec<(usize, usize)>,
     /// For each task process and each of its controls: the (observer process,
     /// elementary observer) pairs that feed it.
     feeds: Vec<Vec<Vec<(usize, usize)>>>,
@@ -101,6 +129,8 @@ pub struct Executor<'s> {
     task_procs: Vec<usize>,
     state_freeze_procs: Vec<usize>,
     other_procs: Vec<usize>,
+    /// The variables each event reads from the observation (criterion and memorised).
+    event_reads: Vec<VarSet>,
 }
 
 impl<'s> Executor<'s> {
@@ -135,7 +165,18 @@ impl<'s> Executor<'s> {
                 .filter(|&k| pick(&scenario.processes[k].kind))
                 .collect()
         };
+        let event_reads = scenario
+            .events
+            .iter()
+            .map(|e| {
+                e.criterion
+                    .variables()
+                    .chain(e.memorize.iter().copied())
+                    .collect()
+            })
+            .collect();
         Executor {
+            event_reads,
             observer_procs: of_kind(|k| matches!(k, Kind::Observer(_))),
             task_procs: of_kind(|k| matches!(k, Kind::Task(_))),
             state_freeze_procs: of_kind(|k| matches!(k, Kind::Freeze(FreezeTarget::State(_)))),
@@ -147,6 +188,23 @@ impl<'s> Executor<'s> {
             half_step_s: 0.5 * dt_s,
             stop: None,
             dirty: false,
+            // room for every control of every process: no allocation during the run
+            taken_over: Vec::with_capacity(
+                scenario.processes.iter().map(|p| p.controls().len()).sum(),
+            ),
+            taken_over_stale: true,
+            pending_opens: 0,
+            live_events: (0..scenario.events.len()).collect(),
+            due_observers: Vec::with_capacity(
+                scenario
+                    .processes
+                    .iter()
+                    .map(|p| match &p.kind {
+                        Kind::Observer(list) => list.len(),
+                        _ => 0,
+                    })
+                    .sum(),
+            ),
             feeds,
         }
     }
@@ -173,6 +231,7 @@ impl<'s> Executor<'s> {
         }
         self.procs[k].state = Some(to);
         self.dirty = true;
+        self.taken_over_stale = true;
         let p = &self.scenario.processes[k];
         self.log.processes.push(Transition {
             time_s: t,
@@ -190,7 +249,7 @@ impl<'s> Executor<'s> {
     pub fn command(
         &mut self,
         t: f64,
-        o: &Outputs,
+        obs: &mut impl Observation,
         state: &StateVec,
         base: &Controls,
         previous: &Controls,
@@ -199,13 +258,29 @@ impl<'s> Executor<'s> {
         let sc = self.scenario;
         let dt = 2.0 * self.half_step_s;
         // 1. events
-        for (i, e) in sc.events.iter().enumerate() {
-            if self.events[i].state == EventState::Recognized {
-                // recognised for good: nothing more to do (event::update returns at once)
+        let mut recognized_now = false;
+        let mut recognized_for_good = false;
+        for w in 0..self.live_events.len() {
+            let i = self.live_events[w];
+            let e = &sc.events[i];
+            let st = self.events[i].state;
+            let pre = e.if_event.is_none_or(|j| self.events[j].happened());
+            if st == EventState::Recognized || (st == EventState::NotRecognized && !pre) {
+                // recognised for good, or not looked for yet: nothing to do
+                // (event::update would return at once)
                 continue;
             }
-            let pre = e.if_event.is_none_or(|j| self.events[j].happened());
-            if event::update(e, &mut self.events[i], t, o, pre, self.half_step_s) {
+            // only an event looked for with its precondition met reads its variables
+            let looked_for = st == EventState::NotRecognized;
+            let o = obs.values_of(if looked_for {
+                self.event_reads[i]
+            } else {
+                VarSet::EMPTY
+            });
+            let just = event::update(e, &mut self.events[i], t, o, pre, self.half_step_s);
+            recognized_for_good |= self.events[i].state == EventState::Recognized;
+            if just {
+                recognized_now = true;
                 self.log.events.push(Recognition {
                     event: e.id.clone(),
                     name: e.name.clone(),
@@ -217,8 +292,18 @@ impl<'s> Executor<'s> {
                 }
             }
         }
-        // 2. opening and closing
+        if recognized_for_good {
+            let events = &self.events;
+            self.live_events
+                .retain(|&i| events[i].state != EventState::Recognized);
+        }
+        // 2. opening and closing: a process opens or closes when its source or target
+        // event is just recognised (now), or when its delayed opening is due
+        let may_open_or_close = recognized_now || self.pending_opens > 0;
         for k in 0..sc.processes.len() {
+            if !may_open_or_close {
+                break;
+            }
             let p = &sc.processes[k];
             let st = self.procs[k].state();
             if st == ProcessState::NotOpen {
@@ -226,10 +311,12 @@ impl<'s> Executor<'s> {
                     && self.events[p.from].state == EventState::JustRecognized
                 {
                     self.procs[k].open_at = Some(t + p.delay_s);
+                    self.pending_opens += 1;
                 }
                 if let Some(at) = self.procs[k].open_at
                     && t + self.half_step_s >= at
                 {
+                    self.pending_opens -= 1;
                     self.open(k, t, state, previous);
                     let reason = format!("source event {} recognised", sc.events[p.from].id);
                     self.transition(k, t, ProcessState::Active, &reason);
@@ -285,12 +372,21 @@ impl<'s> Executor<'s> {
         // 4. the command
         let mut cmd = *base;
         // controls a process has taken over keep their last commanded value when it closes
-        for (k, p) in sc.processes.iter().enumerate() {
-            if self.procs[k].state() != ProcessState::NotOpen {
-                for c in p.controls() {
-                    c.set(&mut cmd, c.get(previous));
+        if self.taken_over_stale {
+            self.taken_over.clear();
+            for (k, p) in sc.processes.iter().enumerate() {
+                if self.procs[k].state() != ProcessState::NotOpen {
+                    for c in p.controls() {
+                        if !self.taken_over.contains(c) {
+                            self.taken_over.push(*c);
+                        }
+                    }
                 }
             }
+            self.taken_over_stale = false;
+        }
+        for c in &self.taken_over {
+            c.set(&mut cmd, c.get(previous));
         }
         cmd.rain = previous.rain;
         cmd.runway_mu = previous.runway_mu;
@@ -357,7 +453,8 @@ impl<'s> Executor<'s> {
                             }
                             Mode::Thr => {
                                 reached = false;
-                                let err = goal - o[Var::Ias as usize];
+                                let ias = obs.values_of(VarSet::of(&[Var::Ias]))[Var::Ias as usize];
+                                let err = goal - ias;
                                 let deadband = 0.5;
                                 let dir = if err > deadband {
                                     1.0
@@ -407,13 +504,29 @@ impl<'s> Executor<'s> {
                 _ => {}
             }
         }
-        // observers observe; tasks move their controls
+        // observers observe (those with an observation due: the others would only
+        // repeat their error); tasks move their controls
+        let mut due = VarSet::EMPTY;
+        self.due_observers.clear();
         for &k in &self.observer_procs {
             if self.procs[k].state() != ProcessState::Active {
                 continue;
             }
             if let Kind::Observer(list) = &sc.processes[k].kind {
-                for (j, eo) in list.iter().enumerate() {
+                for (j, (eo, run)) in list.iter().zip(&self.procs[k].observers).enumerate() {
+                    if !run.waits(t, self.half_step_s) {
+                        due.insert(eo.variable);
+                        self.due_observers.push((k, j));
+                    }
+                }
+            }
+        }
+        if !self.due_observers.is_empty() {
+            let o = obs.values_of(due);
+            for d in 0..self.due_observers.len() {
+                let (k, j) = self.due_observers[d];
+                if let Kind::Observer(list) = &sc.processes[k].kind {
+                    let eo = &list[j];
                     let x = o[eo.variable as usize];
                     let goal = match eo.goal {
                         Goal::Constant(g) => Some(g),
@@ -438,7 +551,9 @@ impl<'s> Executor<'s> {
             }
             for (ci, c) in task.controls.iter().enumerate() {
                 let (mut rate, mut offset) = (0.0, 0.0);
-                for &(j, m) in &self.feeds[k][ci] {
+                // the observers' errors count only when the update is due
+                let due = task.is_due(&self.procs[k].task, ci, t, self.half_step_s);
+                for &(j, m) in self.feeds[k][ci].iter().filter(|_| due) {
                     if self.procs[j].state() != ProcessState::Active {
                         continue;
                     }

@@ -53,6 +53,13 @@ enum Command {
         /// Override the output rate, Hz
         #[arg(long)]
         rate: Option<f64>,
+        /// Override the integration step, s (e.g. 0.001 for a reference run)
+        #[arg(long)]
+        dt: Option<f64>,
+        /// Override the integration method: rk4 (four model evaluations a step)
+        /// or heun (second order, two evaluations: about twice as fast)
+        #[arg(long, value_enum)]
+        integrator: Option<recon::dynamics::Integrator>,
     },
     /// Read a flight recording (FDR CSV export, MCAP log, ARINC 717 raw frames) through a recorder map.
     ///
@@ -118,7 +125,9 @@ fn run(cli: Cli) -> anyhow::Result<u8> {
             out,
             duration,
             rate,
-        } => simulate_cmd(&case, out, duration, rate),
+            dt,
+            integrator,
+        } => simulate_cmd(&case, out, duration, rate, dt, integrator),
         Command::Check { files } => check_cmd(&files),
         Command::Fit {
             case,
@@ -137,8 +146,21 @@ fn simulate_cmd(
     out: Option<PathBuf>,
     duration: Option<f64>,
     rate: Option<f64>,
+    dt: Option<f64>,
+    integrator: Option<recon::dynamics::Integrator>,
 ) -> anyhow::Result<u8> {
     let mut case = Case::load(path)?;
+    if let Some(dt) = dt {
+        anyhow::ensure!(
+            dt > 0.0 && dt <= 0.05,
+            "--dt must be in (0, 0.05] s (the case check's range)"
+        );
+        case.dt_s = dt;
+        case.output_rate_hz = case.output_rate_hz.min(1.0 / dt);
+    }
+    if let Some(i) = integrator {
+        case.integrator = i;
+    }
     if let Some(d) = duration {
         anyhow::ensure!(d.is_finite() && d > 0.0, "--duration must be positive");
         case.duration_s = d;

@@ -130,6 +130,7 @@ pub struct RunSummary {
     pub simulated_s: f64,
     pub steps: u64,
     pub dt_s: f64,
+    pub integrator: crate::dynamics::Integrator,
     pub wall_time_s: f64,
     pub real_time_factor: f64,
     pub initial: InitialSummary,
@@ -290,7 +291,7 @@ pub fn run_until(
     let model = model_of(case);
     let (x0, u0, initial) = initial_state(case, &model)?;
     let started = Instant::now();
-    let mut sim = Simulation::new(&model, x0, u0, case.dt_s);
+    let mut sim = Simulation::new(&model, x0, u0, case.dt_s).with_integrator(case.integrator);
     let schedule = case.schedule.resolve(&u0);
     let mut executor = Executor::new(&case.scenario, case.dt_s);
     let every = ((1.0 / (case.output_rate_hz * case.dt_s)).round() as u64).max(1);
@@ -320,7 +321,7 @@ pub fn run_until(
         for (k, s) in spool.iter().enumerate() {
             sim.state[crate::dynamics::model::ix::SPOOL + k] = *s;
         }
-        sim = Simulation::new(&model, sim.state, first, case.dt_s);
+        sim = Simulation::new(&model, sim.state, first, case.dt_s).with_integrator(case.integrator);
     }
     let mut o = sim.outputs();
     // what `o` holds exactly: everything at a recorded sample, else what the executor asked for
@@ -403,6 +404,7 @@ pub fn run_until(
         simulated_s: simulated,
         steps: sim.steps(),
         dt_s: case.dt_s,
+        integrator: case.integrator,
         wall_time_s: wall,
         real_time_factor: if wall > 0.0 {
             simulated / wall

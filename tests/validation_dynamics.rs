@@ -11,7 +11,7 @@ use recon::dynamics::linear::{self, LATERAL, LONGITUDINAL};
 use recon::dynamics::model::{StateVec, ix, ned_from_body, state_from};
 use recon::dynamics::trim::{trim_airborne, trim_on_ground};
 use recon::dynamics::wind::WindField;
-use recon::dynamics::{Controls, DEFAULT_DT_S, Model, Simulation};
+use recon::dynamics::{Controls, DEFAULT_DT_S, Integrator, Model, Simulation};
 
 fn quat(x: &StateVec) -> [f64; 4] {
     [x[6], x[7], x[8], x[9]]
@@ -365,6 +365,50 @@ fn rk4_error_shrinks_with_order_four() {
             "observed order {order} from errors {errs:?}"
         );
     }
+}
+
+/// Heun's method (the explicit trapezoidal rule) converges with order two on the
+/// same pitch-rate disturbance, to the same reference (RK4 at 1.6 kHz).
+#[test]
+fn heun_error_shrinks_with_order_two() {
+    let model = model_at_weight_lb(10429.0);
+    let t = trim_airborne(&model, &level(120.0, 3000.0, 0.0, false)).unwrap();
+    let mut x0 = t.state;
+    x0[11] += 0.02;
+    let fly = |dt: f64, integrator: Integrator| {
+        let mut sim = Simulation::new(&model, x0, t.controls, dt).with_integrator(integrator);
+        let n = (8.0 / dt).round() as usize;
+        for _ in 0..n {
+            sim.step(&t.controls).unwrap();
+        }
+        sim.state
+    };
+    let reference = fly(0.000625, Integrator::Rk4);
+    let errs: Vec<f64> = [0.02, 0.01, 0.005]
+        .iter()
+        .map(|dt| {
+            (fly(*dt, Integrator::Heun) - reference)
+                .fixed_rows::<13>(0)
+                .norm()
+        })
+        .collect();
+    for w in errs.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        assert!(
+            (1.7..2.3).contains(&order),
+            "observed order {order} from errors {errs:?}"
+        );
+    }
+    // at 100 Hz the 8 s disturbance ends within 1 mm and 1 mm/s of the reference
+    let at_100_hz = fly(0.01, Integrator::Heun) - reference;
+    let (pos, vel) = (
+        at_100_hz.fixed_rows::<3>(0).norm(),
+        at_100_hz.fixed_rows::<3>(3).norm(),
+    );
+    assert!(
+        pos < 1e-3 && vel < 1e-3,
+        "position {pos} m, velocity {vel} m/s"
+    );
 }
 
 /// At rest every strut and its tyre carry the same load in series: the gear's total

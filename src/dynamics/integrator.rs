@@ -1,5 +1,13 @@
-//! Fixed-step fourth-order Runge–Kutta propagation (100 Hz by default) with
-//! the control actuators and the divergence guard.
+//! Fixed-step propagation (100 Hz by default) with the control actuators and
+//! the divergence guard. Two explicit Runge–Kutta methods ([`Integrator`]):
+//! the classical fourth-order one (four model evaluations a step, the default)
+//! and Heun's second-order trapezoidal rule (two evaluations a step, half the
+//! cost; JSBSim's default second-order Adams–Bashforth takes one, with a
+//! history instead of a second stage). Both are self-starting, so a control
+//! that jumps between two steps (a failure, a recorded discrete) costs no
+//! accuracy beyond the step it falls in, and both are stable on the strut
+//! strokes' decay for a step below 2.785 (RK4) or 2 (Heun) time constants
+//! (see [`crate::dynamics::ground`]).
 //!
 //! Control positions move toward their commands at each control's fastest
 //! standard rate (seed 000 Table 4 "fast"; slower rates are the business of
@@ -14,6 +22,47 @@ use crate::vars::{Var, VarSet};
 
 /// Default integration step, s (100 Hz).
 pub const DEFAULT_DT_S: f64 = 0.01;
+
+/// The integration method of a run (a case's `[output] integrator`).
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    clap::ValueEnum,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum Integrator {
+    /// Classical fourth-order Runge–Kutta: four model evaluations a step; local
+    /// error O(dt⁵).
+    #[default]
+    Rk4,
+    /// Heun's method (the explicit trapezoidal rule, second-order Runge–Kutta):
+    /// two model evaluations a step, at its start and its end; local error O(dt³).
+    Heun,
+}
+
+impl Integrator {
+    /// Model evaluations a step.
+    pub fn stages(self) -> usize {
+        match self {
+            Integrator::Rk4 => 4,
+            Integrator::Heun => 2,
+        }
+    }
+
+    /// The name in case files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Rk4 => "rk4",
+            Integrator::Heun => "heun",
+        }
+    }
+}
 
 /// Why a run stopped early.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -51,6 +100,8 @@ pub struct Simulation<'m> {
     pub state: StateVec,
     /// Actual control positions (after the actuators).
     pub controls: Controls,
+    /// The integration method (RK4 unless set).
+    pub integrator: Integrator,
     steps: u64,
     start_s: f64,
     /// The guarded variables' limits in SI (looked up once, not per step).
@@ -143,10 +194,17 @@ impl<'m> Simulation<'m> {
             dt_s,
             state,
             controls: clamp_controls(&controls, &model.aircraft.controls),
+            integrator: Integrator::default(),
             steps: 0,
             start_s: 0.0,
             kept: None,
         }
+    }
+
+    /// The same run with another integration method.
+    pub fn with_integrator(mut self, integrator: Integrator) -> Simulation<'m> {
+        self.integrator = integrator;
+        self
     }
 
     /// Continues a run from a saved point: its time and step count.
@@ -185,10 +243,18 @@ impl<'m> Simulation<'m> {
         };
         // (the kept evaluation stays: it belongs to this time and state only, and an
         // observation of a later point overwrites it)
-        let k2 = m.derivatives(t + 0.5 * dt, &(x + k1 * (0.5 * dt)), u, None, None);
-        let k3 = m.derivatives(t + 0.5 * dt, &(x + k2 * (0.5 * dt)), u, None, None);
-        let k4 = m.derivatives(t + dt, &(x + k3 * dt), u, None, None);
-        let mut next = x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
+        let mut next = match self.integrator {
+            Integrator::Rk4 => {
+                let k2 = m.derivatives(t + 0.5 * dt, &(x + k1 * (0.5 * dt)), u, None, None);
+                let k3 = m.derivatives(t + 0.5 * dt, &(x + k2 * (0.5 * dt)), u, None, None);
+                let k4 = m.derivatives(t + dt, &(x + k3 * dt), u, None, None);
+                x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0)
+            }
+            Integrator::Heun => {
+                let k2 = m.derivatives(t + dt, &(x + k1 * dt), u, None, None);
+                x + (k1 + k2) * (0.5 * dt)
+            }
+        };
         normalize_quaternion(&mut next);
         self.steps += 1;
         // time from the step count: no drift from summing dt

@@ -285,6 +285,10 @@ pub struct OutputDef {
     pub rate_hz: f64,
     #[serde(default = "default_dt")]
     pub dt_s: f64,
+    /// Integration method: "rk4" (default) or "heun" (half the model evaluations,
+    /// second order; see [`crate::dynamics::integrator`]).
+    #[serde(default)]
+    pub integrator: crate::dynamics::Integrator,
     /// Variables to write (vocabulary names); default: a standard set.
     #[serde(default)]
     pub variables: Vec<Var>,
@@ -306,6 +310,7 @@ impl Default for OutputDef {
             duration_s: default_duration(),
             rate_hz: default_rate(),
             dt_s: default_dt(),
+            integrator: crate::dynamics::Integrator::default(),
             variables: Vec::new(),
         }
     }
@@ -390,6 +395,7 @@ pub struct Case {
     pub tuning: crate::dynamics::model::Tuning,
     pub duration_s: f64,
     pub dt_s: f64,
+    pub integrator: crate::dynamics::Integrator,
     pub output_rate_hz: f64,
     pub outputs: Vec<Var>,
 }
@@ -693,6 +699,7 @@ impl Case {
             },
             duration_s: o.duration_s,
             dt_s: o.dt_s,
+            integrator: o.integrator,
             output_rate_hz: o.rate_hz,
             outputs,
         })

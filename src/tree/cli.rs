@@ -54,6 +54,10 @@ pub struct TreeArgs {
     /// Do not write the HTML report and plots at the end (see `recon report`)
     #[arg(long)]
     pub no_report: bool,
+    /// Fly every branch with this integration method, overriding the forest file's
+    /// and the cases' (rk4: four model evaluations a step; heun: two)
+    #[arg(long, value_enum)]
+    pub integrator: Option<crate::dynamics::Integrator>,
 }
 
 const EXIT_PROBLEM: u8 = 1;
@@ -77,13 +81,18 @@ pub struct ForestSummary {
 
 /// Runs `recon tree`; returns the exit code.
 pub fn run_tree(args: &TreeArgs) -> anyhow::Result<u8> {
-    let forest = match Forest::load(&args.forest) {
+    let mut forest = match Forest::load(&args.forest) {
         Ok(f) => f,
         Err(e) => {
             eprintln!("error: {e}");
             return Ok(EXIT_BAD_INPUT);
         }
     };
+    if let Some(i) = args.integrator {
+        for t in &mut forest.trees {
+            t.integrator = Some(i);
+        }
+    }
     for id in &args.trees {
         if !forest.trees.iter().any(|t| t.id == *id) {
             let ids: Vec<&str> = forest.trees.iter().map(|t| t.id.as_str()).collect();

@@ -57,6 +57,10 @@ struct ForestFile {
     constraints: String,
     #[serde(default)]
     categories: Option<String>,
+    /// Integration method of every tree's branches (a tree may set its own);
+    /// default: the case's.
+    #[serde(default)]
+    integrator: Option<crate::dynamics::Integrator>,
     trees: Vec<TreeDef>,
 }
 
@@ -72,6 +76,9 @@ struct TreeDef {
     branches: Option<Spanned<usize>>,
     #[serde(default)]
     duration_s: Option<f64>,
+    /// Integration method of this tree's branches (else the forest's, else the case's).
+    #[serde(default)]
+    integrator: Option<crate::dynamics::Integrator>,
     /// This tree's fuzzy constraints, instead of the forest's (relative to the forest file).
     #[serde(default)]
     constraints: Option<String>,
@@ -163,6 +170,8 @@ pub struct TreePlan {
     pub rules: Vec<String>,
     pub windows: Vec<WindowSpec>,
     pub duration_s: Option<f64>,
+    /// The branches' integration method, if the forest or the tree sets one.
+    pub integrator: Option<crate::dynamics::Integrator>,
     /// The tree's own constraint file, if it has one (else the forest's).
     pub constraints_path: Option<PathBuf>,
     /// The forest file (for errors) and its text.
@@ -226,6 +235,9 @@ impl TreePlan {
             self.rules,
             self.duration_s
         );
+        if let Some(i) = self.integrator {
+            let _ = write!(definition, " | integrator {}", i.name());
+        }
         for st in &self.settings {
             let _ = write!(
                 definition,
@@ -555,6 +567,7 @@ impl Forest {
                 rules: t.rules.iter().map(|r| r.get_ref().clone()).collect(),
                 windows,
                 duration_s: t.duration_s,
+                integrator: t.integrator.or(file.integrator),
                 constraints_path: t.constraints.as_ref().map(|c| dir.join(c)),
                 forest_path: path.to_path_buf(),
                 forest_source: shared.clone(),

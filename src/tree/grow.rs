@@ -176,6 +176,9 @@ impl TreeRun {
         if let Some(d) = plan.duration_s {
             baseline.duration_s = d;
         }
+        if let Some(i) = plan.integrator {
+            baseline.integrator = i;
+        }
         Ok(TreeRun {
             plan: plan.clone(),
             baseline,

@@ -1,8 +1,9 @@
-//! Speed of the 6-DOF model: one RK4 step of the commuter at 100 Hz (four
-//! derivative evaluations), and the real-time factor that follows from it.
+//! Speed of the 6-DOF model: one step of the commuter at 100 Hz with each
+//! integration method (Heun, the default: two derivative evaluations; RK4:
+//! four), one evaluation, and the real-time factor that follows.
 //!
-//! Run: `cargo bench --bench dynamics`. The real-time factor is printed as
-//! `real-time factor: N x` (simulated seconds per wall second, one core).
+//! Run: `cargo bench --bench dynamics`. The real-time factors are printed as
+//! `real-time factor (heun): N x` (simulated seconds per wall second, one core).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use recon::aircraft::Aircraft;
@@ -11,7 +12,7 @@ use recon::dynamics::earth::{Origin, TangentPlane};
 use recon::dynamics::ground::Runway;
 use recon::dynamics::trim::{TrimRequest, trim_airborne};
 use recon::dynamics::wind::WindField;
-use recon::dynamics::{Controls, Environment, Model, Simulation};
+use recon::dynamics::{Controls, Environment, Integrator, Model, Simulation};
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Instant;
@@ -51,14 +52,18 @@ fn bench(c: &mut Criterion) {
     let mut req = TrimRequest::level(51.44, 567.0, config);
     req.gamma_rad = -3f64.to_radians();
     let trim = trim_airborne(&model, &req).expect("trim");
-    c.bench_function("rk4_step_100hz", |b| {
-        let mut sim = Simulation::new(&model, trim.state, trim.controls, 0.01);
-        b.iter(|| {
-            if sim.step(black_box(&trim.controls)).is_err() {
-                sim = Simulation::new(&model, trim.state, trim.controls, 0.01);
-            }
-        })
-    });
+    for integrator in [Integrator::Heun, Integrator::Rk4] {
+        let fresh =
+            || Simulation::new(&model, trim.state, trim.controls, 0.01).with_integrator(integrator);
+        c.bench_function(&format!("{}_step_100hz", integrator.name()), |b| {
+            let mut sim = fresh();
+            b.iter(|| {
+                if sim.step(black_box(&trim.controls)).is_err() {
+                    sim = fresh();
+                }
+            })
+        });
+    }
     c.bench_function("derivatives", |b| {
         b.iter(|| {
             model.derivatives(
@@ -70,21 +75,25 @@ fn bench(c: &mut Criterion) {
             )
         })
     });
-    // one long run: 600 s of flight, reported as a real-time factor
-    let started = Instant::now();
-    let mut sim = Simulation::new(&model, trim.state, trim.controls, 0.01);
-    for _ in 0..60_000 {
-        if sim.step(&trim.controls).is_err() {
-            break;
+    // one long run each: 600 s of flight, reported as a real-time factor
+    for integrator in [Integrator::Heun, Integrator::Rk4] {
+        let started = Instant::now();
+        let mut sim =
+            Simulation::new(&model, trim.state, trim.controls, 0.01).with_integrator(integrator);
+        for _ in 0..60_000 {
+            if sim.step(&trim.controls).is_err() {
+                break;
+            }
         }
+        let wall = started.elapsed().as_secs_f64();
+        println!(
+            "real-time factor ({}): {:.0} x ({:.1} s simulated in {:.4} s wall, 100 Hz, one core)",
+            integrator.name(),
+            sim.time_s / wall,
+            sim.time_s,
+            wall
+        );
     }
-    let wall = started.elapsed().as_secs_f64();
-    println!(
-        "real-time factor: {:.0} x ({:.1} s simulated in {:.4} s wall, 100 Hz RK4, one core)",
-        sim.time_s / wall,
-        sim.time_s,
-        wall
-    );
 }
 
 criterion_group!(benches, bench);

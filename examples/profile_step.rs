@@ -1,12 +1,13 @@
-//! Runs 20 s of the commuter at 100 Hz (2000 RK4 steps): a fixed workload for
-//! instruction-count profiling, e.g. `valgrind --tool=callgrind target/release/examples/profile_step`.
+//! Runs 20 s of the commuter at 100 Hz (2000 RK4 steps; `STEPS` sets the count,
+//! `INTEGRATOR=heun` the method): a fixed workload for instruction-count
+//! profiling, e.g. `valgrind --tool=callgrind target/release/examples/profile_step`.
 use recon::aircraft::Aircraft;
 use recon::dynamics::atmosphere::Atmosphere;
 use recon::dynamics::earth::{Origin, TangentPlane};
 use recon::dynamics::ground::Runway;
 use recon::dynamics::trim::{TrimRequest, trim_airborne};
 use recon::dynamics::wind::WindField;
-use recon::dynamics::{Controls, Environment, Model, Simulation};
+use recon::dynamics::{Controls, Environment, Integrator, Model, Simulation};
 use std::path::Path;
 
 fn main() {
@@ -33,7 +34,12 @@ fn main() {
     let mut req = TrimRequest::level(51.44, 567.0, config);
     req.gamma_rad = -3f64.to_radians();
     let trim = trim_airborne(&model, &req).expect("trim");
-    let mut sim = Simulation::new(&model, trim.state, trim.controls, 0.01);
+    let integrator = match std::env::var("INTEGRATOR").as_deref() {
+        Ok("heun") => Integrator::Heun,
+        _ => Integrator::Rk4,
+    };
+    let mut sim =
+        Simulation::new(&model, trim.state, trim.controls, 0.01).with_integrator(integrator);
     let steps: usize = std::env::var("STEPS")
         .ok()
         .and_then(|s| s.parse().ok())

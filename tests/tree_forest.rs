@@ -560,19 +560,31 @@ fn terrain_impact_is_category_v_but_a_landing_is_not() {
 #[test]
 fn heun_branches_grade_as_rk4_branches() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/tree_s6_subgrid.toml");
-    let mut forest = Forest::load(&path).unwrap();
-    assert_eq!(forest.trees[0].integrator, None);
-    let rk4 = grow_into(&first_tree_run(&forest), &tmp("s6-rk4.sqlite"), 2, None);
     let text = std::fs::read_to_string(&path).unwrap();
-    let heun_text = text.replace(
-        "name = \"s6-subgrid\"",
-        "name = \"s6-subgrid\"\nintegrator = \"heun\"",
+    let with = |integrator: &str| {
+        let forest = Forest::parse(
+            &path,
+            &text.replace(
+                "name = \"s6-subgrid\"",
+                &format!("name = \"s6-subgrid\"\nintegrator = \"{integrator}\""),
+            ),
+        )
+        .unwrap();
+        first_tree_run(&forest)
+    };
+    let (rk4_run, heun_run) = (with("rk4"), with("heun"));
+    assert_eq!(rk4_run.baseline.integrator, Integrator::Rk4);
+    assert_eq!(heun_run.baseline.integrator, Integrator::Heun);
+    // the case's own default is Heun
+    assert_eq!(Forest::load(&path).unwrap().trees[0].integrator, None);
+    assert_eq!(
+        first_tree_run(&Forest::load(&path).unwrap())
+            .baseline
+            .integrator,
+        Integrator::Heun
     );
-    forest = Forest::parse(&path, &heun_text).unwrap();
-    assert_eq!(forest.trees[0].integrator, Some(Integrator::Heun));
-    let run = first_tree_run(&forest);
-    assert_eq!(run.baseline.integrator, Integrator::Heun);
-    let heun = grow_into(&run, &tmp("s6-heun.sqlite"), 2, None);
+    let rk4 = grow_into(&rk4_run, &tmp("s6-rk4.sqlite"), 2, None);
+    let heun = grow_into(&heun_run, &tmp("s6-heun.sqlite"), 2, None);
     assert_eq!(rk4.len(), 9);
     assert_eq!(heun.len(), 9);
     let mut impacts = 0;

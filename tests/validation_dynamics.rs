@@ -56,20 +56,25 @@ fn torque_free_rigid_body_conserves_momentum_and_energy() {
         0.5 * w.dot(&(i * w))
     };
     let (h0, e0) = (momentum(&x0), energy(&x0));
-    let mut sim = Simulation::new(&model, x0, Controls::default(), 0.01);
-    for _ in 0..6000 {
-        sim.step(&Controls::default()).unwrap();
+    // RK4 to 1e-6; Heun, second order, to 1e-5 (its truncation error over the 6,000
+    // steps of |ω| dt = 0.007 rad: measured 1.5e-6 on the momentum)
+    for (integrator, tolerance) in [(Integrator::Rk4, 1e-6), (Integrator::Heun, 1e-5)] {
+        let mut sim =
+            Simulation::new(&model, x0, Controls::default(), 0.01).with_integrator(integrator);
+        for _ in 0..6000 {
+            sim.step(&Controls::default()).unwrap();
+        }
+        let dh = (momentum(&sim.state) - h0).norm() / h0.norm();
+        let de = (energy(&sim.state) - e0).abs() / e0;
+        assert!(
+            dh < tolerance,
+            "{integrator:?}: angular momentum relative error {dh:e} over 60 s (tolerance {tolerance:e})"
+        );
+        assert!(
+            de < tolerance,
+            "{integrator:?}: rotational energy relative error {de:e} over 60 s (tolerance {tolerance:e})"
+        );
     }
-    let dh = (momentum(&sim.state) - h0).norm() / h0.norm();
-    let de = (energy(&sim.state) - e0).abs() / e0;
-    assert!(
-        dh < 1e-6,
-        "angular momentum relative error {dh:e} over 60 s (tolerance 1e-6)"
-    );
-    assert!(
-        de < 1e-6,
-        "rotational energy relative error {de:e} over 60 s (tolerance 1e-6)"
-    );
 }
 
 /// Trim: residual accelerations < 1e-6, and 60 s of trimmed flight holds altitude within
@@ -346,7 +351,7 @@ fn rk4_error_shrinks_with_order_four() {
     let mut x0 = t.state;
     x0[11] += 0.02;
     let fly = |dt: f64| {
-        let mut sim = Simulation::new(&model, x0, t.controls, dt);
+        let mut sim = Simulation::new(&model, x0, t.controls, dt).with_integrator(Integrator::Rk4);
         let n = (8.0 / dt).round() as usize;
         for _ in 0..n {
             sim.step(&t.controls).unwrap();

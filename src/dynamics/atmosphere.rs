@@ -137,16 +137,23 @@ pub fn a0_m_s() -> f64 {
     (GAMMA_AIR * R_AIR * T0_K).sqrt()
 }
 
+/// x^3.5 as x³·√x (the St Venant exponent γ/(γ−1) with γ = 1.4): the same value
+/// to rounding, at a fraction of `powf`'s cost.
+#[inline]
+fn pow_3_5(x: f64) -> f64 {
+    x * x * x * x.sqrt()
+}
+
 /// Calibrated airspeed from Mach and static pressure (subsonic, St Venant), m/s.
 pub fn cas_from_mach(mach: f64, pressure_pa: f64) -> f64 {
-    let qc = pressure_pa * ((1.0 + 0.2 * mach * mach).powf(3.5) - 1.0);
+    let qc = pressure_pa * (pow_3_5(1.0 + 0.2 * mach * mach) - 1.0);
     a0_m_s() * (5.0 * ((qc / P0_PA + 1.0).powf(2.0 / 7.0) - 1.0)).sqrt()
 }
 
 /// Mach from calibrated airspeed and static pressure (subsonic).
 pub fn mach_from_cas(cas_m_s: f64, pressure_pa: f64) -> f64 {
     let x = cas_m_s / a0_m_s();
-    let qc = P0_PA * ((1.0 + 0.2 * x * x).powf(3.5) - 1.0);
+    let qc = P0_PA * (pow_3_5(1.0 + 0.2 * x * x) - 1.0);
     (5.0 * ((qc / pressure_pa + 1.0).powf(2.0 / 7.0) - 1.0)).sqrt()
 }
 

@@ -1,13 +1,20 @@
 //! Fixed-step propagation (100 Hz by default) with the control actuators and
 //! the divergence guard. Two explicit Runge–Kutta methods ([`Integrator`]):
-//! the classical fourth-order one (four model evaluations a step, the default)
-//! and Heun's second-order trapezoidal rule (two evaluations a step, half the
-//! cost; JSBSim's default second-order Adams–Bashforth takes one, with a
-//! history instead of a second stage). Both are self-starting, so a control
-//! that jumps between two steps (a failure, a recorded discrete) costs no
-//! accuracy beyond the step it falls in, and both are stable on the strut
-//! strokes' decay for a step below 2.785 (RK4) or 2 (Heun) time constants
-//! (see [`crate::dynamics::ground`]).
+//! Heun's second-order trapezoidal rule (two model evaluations a step, the
+//! default) and the classical fourth-order one (four evaluations, twice the
+//! cost). JSBSim's default, second-order Adams–Bashforth, takes one evaluation
+//! with a history instead of a second stage; both methods here are
+//! self-starting, so a control that jumps between two steps (a failure, a
+//! recorded discrete) costs no accuracy beyond the step it falls in. Both are
+//! stable on the strut strokes' decay for a step below 2 (Heun) or 2.785 (RK4)
+//! time constants (see [`crate::dynamics::ground`]).
+//!
+//! Why second order is enough at 100 Hz: on the seven baseline scenarios of
+//! seed 000 the two methods' flights differ by at most 1 cm of height, 0.03 km/h
+//! of IAS and 0.003° of pitch, a hundredth of what the step's 10 ms timing of
+//! events and pilot updates moves them (RK4 at 1 kHz against 100 Hz: up to 1 m
+//! and 1.2 km/h); on the 2,315 branches of the seed forest every branch ends in
+//! the same safety category (README, "Integration method").
 //!
 //! Control positions move toward their commands at each control's fastest
 //! standard rate (seed 000 Table 4 "fast"; slower rates are the business of
@@ -37,13 +44,13 @@ pub const DEFAULT_DT_S: f64 = 0.01;
 )]
 #[serde(rename_all = "snake_case")]
 pub enum Integrator {
-    /// Classical fourth-order Runge–Kutta: four model evaluations a step; local
-    /// error O(dt⁵).
-    #[default]
-    Rk4,
     /// Heun's method (the explicit trapezoidal rule, second-order Runge–Kutta):
     /// two model evaluations a step, at its start and its end; local error O(dt³).
+    #[default]
     Heun,
+    /// Classical fourth-order Runge–Kutta: four model evaluations a step; local
+    /// error O(dt⁵).
+    Rk4,
 }
 
 impl Integrator {
@@ -100,7 +107,7 @@ pub struct Simulation<'m> {
     pub state: StateVec,
     /// Actual control positions (after the actuators).
     pub controls: Controls,
-    /// The integration method (RK4 unless set).
+    /// The integration method (Heun unless set).
     pub integrator: Integrator,
     steps: u64,
     start_s: f64,
@@ -281,7 +288,7 @@ impl<'m> Simulation<'m> {
     }
 
     /// [`Simulation::observe`], keeping the derivative the observation evaluates: the
-    /// next step uses it as its first RK4 stage if its actuated controls are the ones
+    /// next step uses it as its first stage if its actuated controls are the ones
     /// observed (and time and state have not been changed meanwhile), which saves one
     /// of the step's model evaluations and gives the same numbers; if only the controls
     /// moved, the stage reuses the observation's control-free part ([`StatePart`]).

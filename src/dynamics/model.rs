@@ -446,9 +446,18 @@ impl Model {
         inputs[AeroInput::HeightOverSpan as usize] = (arp_height / b).max(0.0);
         inputs[AeroInput::Phi as usize] = r_nb[(2, 1)].atan2(r_nb[(2, 2)]);
 
-        // wind → body rotation for aerodynamic forces (wind axes: -D, Y, -L)
-        let (sa, ca) = alpha.sin_cos();
-        let (sb, cb) = beta.sin_cos();
+        // wind → body rotation for aerodynamic forces (wind axes: -D, Y, -L); the sines
+        // and cosines of α and β from the velocity components (no trigonometric calls)
+        let (sa, ca) = {
+            let uw = (vel_air_b.x * vel_air_b.x + vel_air_b.z * vel_air_b.z).sqrt();
+            if uw > 0.0 {
+                (vel_air_b.z / uw, vel_air_b.x / uw)
+            } else {
+                (0.0, 1.0)
+            }
+        };
+        let sb = (vel_air_b.y / v_safe).clamp(-1.0, 1.0);
+        let cb = (1.0 - sb * sb).sqrt();
         let body_from_wind = Matrix3::new(
             ca * cb,
             -ca * sb,

@@ -610,10 +610,21 @@ impl WordReader<'_> {
             }
             // the whole subframe and one byte more in the file: each word from the
             // three bytes at its first bit, without the per-byte checks of `word`
+            // the whole subframe and one byte more in the file: every pair of
+            // words is the 24 bits at the same shift in the next three bytes
+            // (and the first bits of the fourth)
             WordFormat::Packed12 if (pos + out.len() * 12) / 8 + 2 < self.bytes.len() => {
                 let bytes = &self.bytes[pos / 8..];
                 let first = pos % 8;
-                for (k, w) in out.iter_mut().enumerate() {
+                let n = out.len();
+                let mut pairs = out.chunks_exact_mut(2);
+                for (pair, b) in (&mut pairs).zip(bytes.windows(4).step_by(3)) {
+                    let v = u32::from_le_bytes([b[0], b[1], b[2], b[3]]) >> first;
+                    pair[0] = (v & 0x0FFF) as u16;
+                    pair[1] = ((v >> 12) & 0x0FFF) as u16;
+                }
+                let done = n - pairs.into_remainder().len();
+                for (k, w) in out.iter_mut().enumerate().skip(done) {
                     let bit = first + 12 * k;
                     let b = &bytes[bit / 8..bit / 8 + 3];
                     let v = u32::from(b[0]) | u32::from(b[1]) << 8 | u32::from(b[2]) << 16;
@@ -683,10 +694,17 @@ struct Target {
     channel: usize,
 }
 
-/// One sample slot of a subframe: a target parameter's word, its parts
+/// One sample slot of a subframe, with everything the decode loop needs
+/// at hand: the parameter and channel, its word, its parts
 /// (`parts[range]`) and the slot's time within the subframe.
-struct Slot {
-    target: usize,
+struct Slot<'a> {
+    param: &'a Parameter,
+    resolved: &'a ResolvedChannel,
+    channel: usize,
+    /// Taken only in the frame whose superframe counter equals this.
+    superframe_frame: Option<u64>,
+    total_bits: u32,
+    calibration: SlotCalibration,
     word: u32,
     parts: std::ops::Range<usize>,
     dt_s: f64,
@@ -698,20 +716,64 @@ struct SlotPart {
     word0: usize,
     shift: u8,
     width: u8,
+    /// `width` ones.
+    mask: u16,
+}
+
+/// A parameter's calibration as the decode loop applies it: the common
+/// cases without the match on the layout's data (same arithmetic as
+/// [`Parameter::calibrate`]).
+#[derive(Clone, Copy)]
+enum SlotCalibration {
+    Identity,
+    /// `c1 · count + c0`
+    Linear {
+        c0: f64,
+        c1: f64,
+    },
+    /// Anything else: [`Parameter::calibrate`].
+    General,
+}
+
+impl SlotCalibration {
+    fn of(p: &Parameter) -> SlotCalibration {
+        match &p.calibration {
+            None => SlotCalibration::Identity,
+            Some(Calibration::Polynomial(c)) if c.len() == 2 => {
+                SlotCalibration::Linear { c0: c[0], c1: c[1] }
+            }
+            _ => SlotCalibration::General,
+        }
+    }
+
+    fn apply(self, p: &Parameter, count: f64) -> f64 {
+        match self {
+            SlotCalibration::Identity => count,
+            SlotCalibration::Linear { c0, c1 } => c1 * count + c0,
+            SlotCalibration::General => p.calibrate(count),
+        }
+    }
 }
 
 /// The per-subframe tables (subframes 1..4): every sample slot in the
 /// order the samples are taken (targets in map order, then their words).
-fn slot_tables(
+fn slot_tables<'a>(
     targets: &[Target],
     compiled: &[CompiledParam],
+    layout: &'a Layout,
+    resolved: &'a [ResolvedChannel],
     wps: usize,
-) -> ([Vec<Slot>; 4], Vec<SlotPart>) {
+) -> ([Vec<Slot<'a>>; 4], Vec<SlotPart>) {
     let mut slots: [Vec<Slot>; 4] = Default::default();
     let mut parts = Vec::new();
     for (k, table) in slots.iter_mut().enumerate() {
-        for (ti, tg) in targets.iter().enumerate() {
+        for tg in targets {
             let cp = &compiled[tg.compiled];
+            let (Some(param), Some(rc)) =
+                (layout.parameters.get(tg.param), resolved.get(tg.channel))
+            else {
+                continue;
+            };
             if !cp.subframes.contains(&((k + 1) as u8)) {
                 continue;
             }
@@ -724,10 +786,16 @@ fn slot_tables(
                         word0: word0.min(wps - 1),
                         shift: lo - 1,
                         width: hi - lo + 1,
+                        mask: ((1u32 << (hi - lo + 1)) - 1) as u16,
                     });
                 }
                 table.push(Slot {
-                    target: ti,
+                    param,
+                    resolved: rc,
+                    channel: tg.channel,
+                    superframe_frame: param.superframe_frame.map(u64::from),
+                    total_bits: cp.total_bits,
+                    calibration: SlotCalibration::of(param),
                     word: w,
                     parts: start..parts.len(),
                     dt_s: f64::from(w - 1) / wps as f64,
@@ -939,22 +1007,18 @@ pub fn import_reader<R: Read + Seek>(
             format!("{} bytes before the first sync word skipped", first / 8),
         );
     }
-    let (slots, slot_parts) = slot_tables(&targets, &compiled, wps);
+    let (slots, slot_parts) = slot_tables(&targets, &compiled, layout, &resolved, wps);
     // room for every sample the rest of the file can hold (the mapped
     // channels' size, not the file's)
     let subframes_left = (total - first) / sub_bits + 1;
     let mut expected = vec![0usize; channels.len()];
     for table in &slots {
         for s in table {
-            let tg = &targets[s.target];
-            let per_cycle = match (
-                layout.parameters[tg.param].superframe_frame,
-                &layout.superframe,
-            ) {
+            let per_cycle = match (s.superframe_frame, &layout.superframe) {
                 (Some(_), Some(sf)) => sf.cycle.max(1) as usize,
                 _ => 1,
             };
-            expected[tg.channel] += subframes_left / 4 / per_cycle + 1;
+            expected[s.channel] += subframes_left / 4 / per_cycle + 1;
         }
     }
     for (c, n) in channels.iter_mut().zip(expected) {
@@ -1081,22 +1145,19 @@ pub fn import_reader<R: Read + Seek>(
                 .map(|sf| (c_prev + frame.saturating_sub(f_prev)) % u64::from(sf.cycle));
         }
         let t_sub = start_time + idx as f64;
-        for slot in &slots[k] {
-            let tg = &targets[slot.target];
-            let p = &layout.parameters[tg.param];
-            if let Some(n) = p.superframe_frame {
-                match current_counter {
-                    Some(c) if c == u64::from(n) => {}
-                    _ => continue,
-                }
+        let table = slots.get(k).map_or(&[][..], Vec::as_slice);
+        for slot in table {
+            let p = slot.param;
+            if slot.superframe_frame.is_some() && slot.superframe_frame != current_counter {
+                continue;
             }
             let mut bits = 0u64;
-            for sp in &slot_parts[slot.parts.clone()] {
+            for sp in slot_parts.get(slot.parts.clone()).unwrap_or(&[]) {
                 let word = words.get(sp.word0).copied().unwrap_or(0);
-                bits = (bits << sp.width) | ((u64::from(word) >> sp.shift) & ((1 << sp.width) - 1));
+                bits = (bits << sp.width) | u64::from((word >> sp.shift) & sp.mask);
             }
             let w = slot.word;
-            let Some(count) = p.raw_count(bits, compiled[tg.compiled].total_bits) else {
+            let Some(count) = p.raw_count(bits, slot.total_bits) else {
                 warnings.push(
                     frame_pos(idx, pos + (w as usize - 1) * stride, Some(w)),
                     format!(
@@ -1106,7 +1167,7 @@ pub fn import_reader<R: Read + Seek>(
                 );
                 continue;
             };
-            let eng = p.calibrate(count);
+            let eng = slot.calibration.apply(p, count);
             if let Some([lo, hi]) = p.range
                 && !(lo..=hi).contains(&eng)
             {
@@ -1119,9 +1180,10 @@ pub fn import_reader<R: Read + Seek>(
                 );
                 continue;
             }
-            let c = &mut channels[tg.channel];
-            c.times.push(t_sub + slot.dt_s);
-            c.values.push(resolved[tg.channel].to_si(eng));
+            if let Some(c) = channels.get_mut(slot.channel) {
+                c.times.push(t_sub + slot.dt_s);
+                c.values.push(slot.resolved.to_si(eng));
+            }
         }
         pos += sub_bits;
     }

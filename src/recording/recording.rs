@@ -235,19 +235,10 @@ impl Channel {
         Some((*self.times.first()?, *self.times.last()?))
     }
 
-    /// Nominal sample period: the median spacing of consecutive samples.
+    /// Nominal sample period: the median spacing of consecutive samples
+    /// (the element at index n/2 of the sorted positive spacings).
     pub fn period_s(&self) -> Option<f64> {
-        let mut dts: Vec<f64> = self
-            .times
-            .windows(2)
-            .map(|w| w[1] - w[0])
-            .filter(|dt| *dt > 0.0)
-            .collect();
-        if dts.is_empty() {
-            return None;
-        }
-        let mid = dts.len() / 2;
-        Some(*dts.select_nth_unstable_by(mid, f64::total_cmp).1)
+        median_spacing_s(&self.times)
     }
 
     /// Nominal rate, Hz (1 / median spacing).
@@ -278,8 +269,22 @@ impl Channel {
 
     /// [`gaps`](Self::gaps) with the nominal period already known.
     pub fn gaps_for_period(&self, period: f64, factor: f64) -> Vec<Gap> {
-        let limit = period * factor;
         let mut gaps = Vec::new();
+        self.scan_samples(period * factor, |g| gaps.push(g));
+        gaps
+    }
+
+    /// One pass over the samples: the number of valid samples and their
+    /// smallest and largest value (SI, as [`valid_samples`](Self::valid_samples)
+    /// and [`min_max`](Self::min_max)), and each gap — valid samples more
+    /// than `limit_s` apart, or a run of "no computed data" — given to `on_gap`.
+    fn scan_samples(
+        &self,
+        limit_s: f64,
+        mut on_gap: impl FnMut(Gap),
+    ) -> (usize, Option<(f64, f64)>) {
+        let mut valid = 0usize;
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         let mut last_valid: Option<f64> = None;
         let mut in_invalid = false;
         for (&t, &v) in self.times.iter().zip(&self.values) {
@@ -287,10 +292,13 @@ impl Channel {
                 in_invalid = true;
                 continue;
             }
+            valid += 1;
+            lo = lo.min(v);
+            hi = hi.max(v);
             if let Some(prev) = last_valid
-                && (in_invalid || t - prev > limit)
+                && (in_invalid || t - prev > limit_s)
             {
-                gaps.push(Gap {
+                on_gap(Gap {
                     start_s: prev,
                     end_s: t,
                 });
@@ -299,12 +307,12 @@ impl Channel {
             last_valid = Some(t);
         }
         if in_invalid && let (Some(prev), Some(&end)) = (last_valid, self.times.last()) {
-            gaps.push(Gap {
+            on_gap(Gap {
                 start_s: prev,
                 end_s: end,
             });
         }
-        gaps
+        (valid, (valid > 0).then_some((lo, hi)))
     }
 
     /// The channel's value at time `t` (SI), or `None` outside its span or
@@ -426,6 +434,83 @@ impl Channel {
     }
 }
 
+/// Positive spacings looked at to bracket the median before the whole pass.
+const MEDIAN_SUBSAMPLE: usize = 1024;
+
+/// The median positive spacing of `times`: the element at index n/2 of the
+/// n positive differences of consecutive times, sorted.
+///
+/// A large series is first bracketed from a strided subsample (its 45 % and
+/// 55 % quantiles), then one pass counts the spacings below and at the
+/// bracket's ends and keeps only those strictly inside it; the median is
+/// then a bracket end or found among the kept ones. For regular sampling
+/// (the ends equal) nothing is kept. The result is the same element a full
+/// selection gives; when the subsample misled the bracket, the full
+/// selection is done.
+fn median_spacing_s(times: &[f64]) -> Option<f64> {
+    if times.len() > 16 * MEDIAN_SUBSAMPLE
+        && let Some(m) = median_spacing_bracketed(times)
+    {
+        return Some(m);
+    }
+    let mut dts: Vec<f64> = times
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|dt| *dt > 0.0)
+        .collect();
+    if dts.is_empty() {
+        return None;
+    }
+    let mid = dts.len() / 2;
+    Some(*dts.select_nth_unstable_by(mid, f64::total_cmp).1)
+}
+
+/// [`median_spacing_s`] through a bracket; `None` when the median is
+/// outside it (or the subsample has too few positive spacings).
+fn median_spacing_bracketed(times: &[f64]) -> Option<f64> {
+    let stride = (times.len() - 1) / MEDIAN_SUBSAMPLE;
+    let mut sub: Vec<f64> = (0..MEDIAN_SUBSAMPLE)
+        .filter_map(|i| Some(times.get(i * stride + 1)? - times.get(i * stride)?))
+        .filter(|dt| *dt > 0.0)
+        .collect();
+    if sub.len() < MEDIAN_SUBSAMPLE / 2 {
+        return None;
+    }
+    sub.sort_unstable_by(f64::total_cmp);
+    let quantile = |f: f64| {
+        sub.get(((sub.len() - 1) as f64 * f).round() as usize)
+            .copied()
+    };
+    let (lo, hi) = (quantile(0.45)?, quantile(0.55)?);
+    let (mut n, mut below, mut at_lo, mut at_hi) = (0usize, 0usize, 0usize, 0usize);
+    let mut inside = Vec::new();
+    for w in times.windows(2) {
+        let dt = w[1] - w[0];
+        if dt > 0.0 {
+            n += 1;
+            if dt < lo {
+                below += 1;
+            } else if dt == lo {
+                at_lo += 1;
+            } else if dt < hi {
+                inside.push(dt);
+            } else if dt == hi {
+                at_hi += 1;
+            }
+        }
+    }
+    let mut k = (n / 2).checked_sub(below)?;
+    if k < at_lo {
+        return Some(lo);
+    }
+    k -= at_lo;
+    if k < inside.len() {
+        return Some(*inside.select_nth_unstable_by(k, f64::total_cmp).1);
+    }
+    k -= inside.len();
+    (k < at_hi).then_some(hi)
+}
+
 /// Interpolates angles (rad) along the shorter arc; the result is wrapped
 /// into [0, 2π) when both ends are in that range, else into (-π, π].
 pub fn interpolate_angle(a: f64, b: f64, f: f64) -> f64 {
@@ -537,18 +622,24 @@ impl Recording {
         self.channels
             .iter()
             .map(|c| {
-                // the median spacing once: it is the costly part of a large channel
+                // the median spacing once, then one pass for the count,
+                // range and gaps (a large channel's whole cost)
                 let period = c.period_s();
+                let mut gaps = 0;
+                let (samples, min_max) = match period {
+                    Some(p) => c.scan_samples(p * 1.5, |_| gaps += 1),
+                    None => c.scan_samples(f64::INFINITY, |_| {}),
+                };
                 ChannelSummary {
                     name: c.name.clone(),
                     source: c.source.clone(),
                     var: c.var,
                     unit: c.unit.symbol.to_string(),
                     rate_hz: period.map(|p| 1.0 / p),
-                    samples: c.valid_samples(),
+                    samples,
                     span_s: c.span(),
-                    gaps: period.map_or(0, |p| c.gaps_for_period(p, 1.5).len()),
-                    min_max: c.min_max().map(|(lo, hi)| (c.display(lo), c.display(hi))),
+                    gaps,
+                    min_max: min_max.map(|(lo, hi)| (c.display(lo), c.display(hi))),
                 }
             })
             .collect()
@@ -659,6 +750,108 @@ mod tests {
         assert_eq!(h.value_at(1.0), Some(1.0));
         // hold extends past the last sample
         assert_eq!(h.value_at(5.0), Some(0.0));
+    }
+
+    /// The median spacing by a full selection (the definition).
+    fn median_by_selection(times: &[f64]) -> Option<f64> {
+        let mut d: Vec<f64> = times
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .filter(|x| *x > 0.0)
+            .collect();
+        let mid = d.len() / 2;
+        (!d.is_empty()).then(|| *d.select_nth_unstable_by(mid, f64::total_cmp).1)
+    }
+
+    #[test]
+    fn median_spacing_equals_the_full_selection() {
+        let mut x = 0x9E37_79B9_7F4A_7C15u64;
+        let mut uniform = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 40_000;
+        let mut series: Vec<(&str, Vec<f64>)> = Vec::new();
+        // regular, exact binary fractions (ARINC, CSV at 8 Hz)
+        series.push(("regular", (0..n).map(|i| 5.0 + i as f64 * 0.125).collect()));
+        // nanosecond log times in seconds: the spacings differ in the last bits
+        series.push((
+            "ns",
+            (0..n)
+                .map(|i| (1_700_000_000_000_000_000u64 + i as u64 * 40_000_000) as f64 / 1e9)
+                .collect(),
+        ));
+        // jittered, with duplicated times and a long gap
+        let mut t = 0.0;
+        series.push((
+            "jitter",
+            (0..n)
+                .map(|i| {
+                    let u = uniform();
+                    if u > 0.2 {
+                        t += 0.1 + 0.01 * uniform();
+                    }
+                    if i == n / 3 {
+                        t += 500.0;
+                    }
+                    t
+                })
+                .collect(),
+        ));
+        // bimodal spacings in a pattern the strided subsample sees only one
+        // side of: the bracket misses and the full selection decides
+        let stride = (n - 1) / MEDIAN_SUBSAMPLE;
+        let mut t = 0.0;
+        series.push((
+            "aliased",
+            (0..n)
+                .map(|i| {
+                    t += if i % stride == 0 { 0.5 } else { 0.25 };
+                    t
+                })
+                .collect(),
+        ));
+        // mostly repeated instants (few positive spacings)
+        series.push(("repeats", (0..n).map(|i| (i / 50) as f64 * 0.3).collect()));
+        for (name, times) in &series {
+            let c = ch(times, &vec![0.0; times.len()], Interpolation::Linear);
+            let want = median_by_selection(times);
+            assert!(want.is_some(), "{name}");
+            assert_eq!(
+                c.period_s().map(f64::to_bits),
+                want.map(f64::to_bits),
+                "{name}"
+            );
+        }
+    }
+
+    #[test]
+    fn summary_counts_range_and_gaps_as_the_separate_functions() {
+        let mut times: Vec<f64> = (0..20_000).map(|i| i as f64 * 0.25).collect();
+        times.drain(5_000..5_003); // one gap
+        let values: Vec<f64> = (0..times.len())
+            .map(|i| match i % 997 {
+                0 => f64::NAN, // runs of no computed data
+                _ => (i as f64 * 0.01).sin() * 30.0,
+            })
+            .collect();
+        let c = ch(&times, &values, Interpolation::Linear);
+        let r = Recording {
+            source: PathBuf::from("x"),
+            format: Format::Csv,
+            channels: vec![c.clone()],
+            warnings: vec![],
+        };
+        let s = &r.summary()[0];
+        assert_eq!(s.samples, c.valid_samples());
+        assert_eq!(s.min_max, c.min_max());
+        assert_eq!(s.gaps, c.gaps(1.5).len());
+        // 20 runs of no computed data after a valid sample (i = 997k, k = 1..20)
+        // and the three missing samples
+        assert_eq!(s.gaps, 21);
+        assert_eq!(s.rate_hz, Some(4.0));
     }
 
     #[test]

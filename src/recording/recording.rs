@@ -808,7 +808,7 @@ mod tests {
             "aliased",
             (0..n)
                 .map(|i| {
-                    t += if i % stride == 0 { 0.5 } else { 0.25 };
+                    t += if i % stride == 1 { 0.25 } else { 0.5 };
                     t
                 })
                 .collect(),
@@ -824,6 +824,16 @@ mod tests {
                 want.map(f64::to_bits),
                 "{name}"
             );
+            // the bracket answers, and rightly, except where it is misled
+            let bracketed = median_spacing_bracketed(times);
+            match *name {
+                "aliased" | "repeats" => assert_eq!(bracketed, None, "{name}"),
+                _ => assert_eq!(
+                    bracketed.map(f64::to_bits),
+                    want.map(f64::to_bits),
+                    "{name}"
+                ),
+            }
         }
     }
 

@@ -6,8 +6,7 @@
 //! kept and the summary says what happened.
 
 use crate::dynamics::Simulation;
-use crate::dynamics::model::Outputs;
-use crate::dynamics::model::{Controls, Model, StateVec, state_from};
+use crate::dynamics::model::{Controls, FORCE_OUTPUTS, Model, Outputs, StateVec, state_from};
 use crate::dynamics::trim::{self, Trim, TrimError};
 use crate::scenario::case::{Case, InitialCondition};
 use crate::scenario::executor::{Executor, Observation};
@@ -71,9 +70,11 @@ fn round_sig(x: f64) -> f64 {
 pub use crate::scenario::executor::{Ending as RunStatus, RunLog};
 
 /// The executor's observation of a run after a step: a variable is computed when
-/// the executor first asks for it (all of them at a recorded sample), and only the
-/// variables of the forces need a full evaluation of the model, whose derivative
-/// the next step then reuses ([`Simulation::observe_into_and_keep`]).
+/// the executor first asks for it (the recorded ones at a recorded sample); the time
+/// needs no model evaluation, and only the variables of the forces need a full one,
+/// whose derivative the next step then reuses ([`Simulation::observe_into_and_keep`]).
+/// A full evaluation gives every variable of the forces (they cost little more than
+/// the evaluation itself), so that it is made at most once per step.
 struct StepObservation<'a, 'm> {
     sim: &'a mut Simulation<'m>,
     values: &'a mut Outputs,
@@ -81,13 +82,42 @@ struct StepObservation<'a, 'm> {
     computed: &'a mut VarSet,
 }
 
+const TIME: VarSet = VarSet::of(&[Var::Time]);
+
 impl Observation for StepObservation<'_, '_> {
     fn values_of(&mut self, vars: VarSet) -> &Outputs {
-        if !self.computed.contains_all(vars) {
-            *self.computed = self.computed.union(vars);
-            self.sim.observe_into_and_keep(*self.computed, self.values);
+        let missing = vars.difference(*self.computed);
+        if missing.is_empty() {
+            return self.values;
         }
+        if missing == TIME {
+            // the state part's time is the simulation's
+            self.values[Var::Time as usize] = self.sim.time_s;
+            *self.computed = self.computed.union(TIME);
+            return self.values;
+        }
+        let ask = observation_of(self.computed.union(missing));
+        self.sim.observe_into_and_keep(
+            // the variables of the forces computed already stay as they are
+            if missing.intersects(FORCE_OUTPUTS) {
+                ask
+            } else {
+                ask.difference(FORCE_OUTPUTS)
+            },
+            self.values,
+        );
+        *self.computed = ask;
         self.values
+    }
+}
+
+/// What an observation of `vars` computes: those, and all the variables of the forces
+/// if it needs the full evaluation for one of them.
+fn observation_of(vars: VarSet) -> VarSet {
+    if vars.intersects(FORCE_OUTPUTS) {
+        vars.union(FORCE_OUTPUTS)
+    } else {
+        vars
     }
 }
 
@@ -277,14 +307,16 @@ pub fn initial_state(
 
 /// Runs a case to its stop event, its duration, or divergence.
 pub fn run(case: &Case) -> Result<(Flight, RunSummary, RunLog), SimError> {
-    run_until(case, |_| false)
+    run_until(case, VarSet::EMPTY, |_| false)
 }
 
 /// [`run`], ending early after the first recorded sample for which `end`
 /// returns true (e.g. a tree branch's terrain impact); the summary's status is
-/// then what the scenario had reached at that time.
+/// then what the scenario had reached at that time. `end` reads the variables
+/// `end_reads` and the recorded ones (the others are NaN).
 pub fn run_until(
     case: &Case,
+    end_reads: VarSet,
     mut end: impl FnMut(&Outputs) -> bool,
 ) -> Result<(Flight, RunSummary, RunLog), SimError> {
     let model = model_of(case);
@@ -308,11 +340,12 @@ pub fn run_until(
         // a given state: the controls stand where the scenario commands them at
         // t = 0 (e.g. a reconstruction's recorded controls), engines spooled to them
         let mut probe = executor.clone();
-        let first = probe.command(
+        let mut first = schedule.command(0.0, &u0);
+        probe.command(
             0.0,
             &mut sim.outputs(),
             &sim.state,
-            &schedule.command(0.0, &u0),
+            &mut first,
             &sim.controls,
             &model,
         );
@@ -323,17 +356,37 @@ pub fn run_until(
         sim = Simulation::new(&model, sim.state, first, case.dt_s);
     }
     let mut o = sim.outputs();
-    // what `o` holds exactly: everything at a recorded sample, else what the executor asked for
+    // what `o` holds exactly: the recorded variables (and what `end` reads) at a
+    // recorded sample, and what the executor asked for
     let mut computed = VarSet::ALL;
     record(&o, &mut flight);
-    let mut command = sim.controls;
+    let sample_vars = observation_of(
+        flight
+            .vars
+            .iter()
+            .copied()
+            .collect::<VarSet>()
+            .union(end_reads),
+    );
+    let geodetic = sample_vars.intersects(VarSet::of(&[Var::Latitude, Var::Longitude]));
+    // the command issued last and the one being made, in turn (written in place)
+    let mut commands = [sim.controls; 2];
+    let mut last = 0;
     let mut diverged = None;
     for step in 1..=n_steps {
         let t = sim.time_s;
-        let mut base = schedule.command(t, &u0);
+        let (first, second) = commands.split_at_mut(1);
+        let (previous, command) = if last == 0 {
+            (&first[0], &mut second[0])
+        } else {
+            (&second[0], &mut first[0])
+        };
+        last = 1 - last;
+        *command = u0;
+        schedule.set_controls(t, command);
         for (engine, at) in &case.failures {
             if t >= *at {
-                base.engine_running[*engine] = false;
+                command.engine_running[*engine] = false;
             }
         }
         let state = sim.state;
@@ -342,30 +395,34 @@ pub fn run_until(
             values: &mut o,
             computed: &mut computed,
         };
-        command = executor.command(t, &mut observation, &state, &base, &command, &model);
+        executor.command(t, &mut observation, &state, command, previous, &model);
         if executor.stopped().is_some() {
             if step > 1 && (step - 1) % every != 0 {
                 record(&sim.outputs(), &mut flight);
             }
             break;
         }
-        if let Err(e) = sim.step(&command) {
+        if let Err(e) = sim.step(command) {
             o = sim.outputs();
             record(&o, &mut flight);
             diverged = Some(e);
             break;
         }
         executor.freeze_states(&mut sim);
+        // nothing is stale: what is not computed is NaN
+        o.fill(f64::NAN);
         if step % every == 0 {
-            o = sim.outputs_and_keep();
-            computed = VarSet::ALL;
+            sim.observe_into_and_keep(sample_vars, &mut o);
+            if geodetic {
+                model.add_geodetic(&sim.state, &mut o);
+            }
+            computed = sample_vars;
             record(&o, &mut flight);
             if end(&o) {
                 break;
             }
         } else {
-            // between samples, what the executor asks for (nothing is stale: NaN)
-            o.fill(f64::NAN);
+            // between samples, what the executor asks for
             computed = VarSet::EMPTY;
         }
     }

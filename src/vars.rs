@@ -265,6 +265,18 @@ impl VarSet {
         other.0 & !self.0 == 0
     }
 
+    /// The variables of the set that are not in `other`.
+    #[inline]
+    pub const fn difference(self, other: VarSet) -> VarSet {
+        VarSet(self.0 & !other.0)
+    }
+
+    /// Whether the set has no variable.
+    #[inline]
+    pub const fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+
     /// Whether any variable of `other` is in the set.
     #[inline]
     pub const fn intersects(self, other: VarSet) -> bool {

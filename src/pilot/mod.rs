@@ -90,6 +90,12 @@ impl ObserverRun {
         t_s + half_step_s < self.next_observation_s
     }
 
+    /// When its next observation is due, s.
+    #[inline]
+    pub fn next_observation_s(&self) -> f64 {
+        self.next_observation_s
+    }
+
     /// Restarts the observer (when its observer process opens).
     pub fn reset(&mut self, t_s: f64) {
         *self = ObserverRun {

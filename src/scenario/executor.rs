@@ -108,10 +108,21 @@ pub struct Executor<'s> {
     stop: Option<(String, f64)>,
     /// A process opened, closed, froze or resumed since arbitration last ran.
     dirty: bool,
-    /// The controls of the processes that have opened (each once), and whether a
-    /// process changed state since that list was made.
+    /// The controls of the processes that have opened (each once).
     taken_over: Vec<ControlId>,
-    taken_over_stale: bool,
+    /// A process changed state since the lists of what each step walks (`taken_over`,
+    /// `active_others`, `active_observers`, `active_tasks`) were made.
+    lists_stale: bool,
+    /// The processes of `other_procs` with something to do in their present state
+    /// (active, or closed and resetting a condition: W, R, Y), ascending.
+    active_others: Vec<usize>,
+    /// The (observer process, elementary observer) pairs of the active observer
+    /// processes, and the active task processes, ascending.
+    active_observers: Vec<(usize, usize)>,
+    active_tasks: Vec<usize>,
+    /// The earliest next observation of the active observers (−∞: not known, look):
+    /// before it, no observer is due and none is looked at.
+    next_observation_s: f64,
     /// The processes whose source event has been recognised that have not opened yet.
     pending_opens: usize,
     /// The events not recognised for good (ascending: the order of work).
@@ -175,6 +186,14 @@ impl<'s> Executor<'s> {
                     .collect()
             })
             .collect();
+        let n_elementary = scenario
+            .processes
+            .iter()
+            .map(|p| match &p.kind {
+                Kind::Observer(list) => list.len(),
+                _ => 0,
+            })
+            .sum();
         Executor {
             event_reads,
             observer_procs: of_kind(|k| matches!(k, Kind::Observer(_))),
@@ -192,19 +211,14 @@ impl<'s> Executor<'s> {
             taken_over: Vec::with_capacity(
                 scenario.processes.iter().map(|p| p.controls().len()).sum(),
             ),
-            taken_over_stale: true,
+            lists_stale: true,
+            active_others: Vec::with_capacity(scenario.processes.len()),
+            active_observers: Vec::with_capacity(n_elementary),
+            active_tasks: Vec::with_capacity(scenario.processes.len()),
+            next_observation_s: f64::NEG_INFINITY,
             pending_opens: 0,
             live_events: (0..scenario.events.len()).collect(),
-            due_observers: Vec::with_capacity(
-                scenario
-                    .processes
-                    .iter()
-                    .map(|p| match &p.kind {
-                        Kind::Observer(list) => list.len(),
-                        _ => 0,
-                    })
-                    .sum(),
-            ),
+            due_observers: Vec::with_capacity(n_elementary),
             feeds,
         }
     }
@@ -231,7 +245,7 @@ impl<'s> Executor<'s> {
         }
         self.procs[k].state = Some(to);
         self.dirty = true;
-        self.taken_over_stale = true;
+        self.lists_stale = true;
         let p = &self.scenario.processes[k];
         self.log.processes.push(Transition {
             time_s: t,
@@ -245,16 +259,17 @@ impl<'s> Executor<'s> {
 
     /// One step of scenario logic at time `t` (the state just reached): events,
     /// process life cycles, arbitration, and the command for the next step.
-    /// `base` is the scheduled command; `previous` the last command issued.
+    /// `cmd` holds the scheduled command on entry and the command on return (written
+    /// in place: no copy of the controls); `previous` is the last command issued.
     pub fn command(
         &mut self,
         t: f64,
         obs: &mut impl Observation,
         state: &StateVec,
-        base: &Controls,
+        cmd: &mut Controls,
         previous: &Controls,
         model: &Model,
-    ) -> Controls {
+    ) {
         let sc = self.scenario;
         let dt = 2.0 * self.half_step_s;
         // 1. events
@@ -299,102 +314,29 @@ impl<'s> Executor<'s> {
         }
         // 2. opening and closing: a process opens or closes when its source or target
         // event is just recognised (now), or when its delayed opening is due
-        let may_open_or_close = recognized_now || self.pending_opens > 0;
-        for k in 0..sc.processes.len() {
-            if !may_open_or_close {
-                break;
-            }
-            let p = &sc.processes[k];
-            let st = self.procs[k].state();
-            if st == ProcessState::NotOpen {
-                if self.procs[k].open_at.is_none()
-                    && self.events[p.from].state == EventState::JustRecognized
-                {
-                    self.procs[k].open_at = Some(t + p.delay_s);
-                    self.pending_opens += 1;
-                }
-                if let Some(at) = self.procs[k].open_at
-                    && t + self.half_step_s >= at
-                {
-                    self.pending_opens -= 1;
-                    self.open(k, t, state, previous);
-                    let reason = format!("source event {} recognised", sc.events[p.from].id);
-                    self.transition(k, t, ProcessState::Active, &reason);
-                }
-            } else if self.procs[k].is_open()
-                && let Some(to) = p.to
-                && self.events[to].state == EventState::JustRecognized
-            {
-                let reason = format!("target event {} recognised", sc.events[to].id);
-                self.transition(k, t, ProcessState::Closed, &reason);
-            }
+        if recognized_now || self.pending_opens > 0 {
+            self.open_and_close(t, state, previous);
         }
         // 3. arbitration: of open processes sharing a control, the highest priority runs
         // (recomputed only when a process changed state)
-        let rearbitrate = std::mem::take(&mut self.dirty);
-        for k in 0..sc.processes.len() {
-            if !rearbitrate {
-                break;
-            }
-            if !self.procs[k].is_open() {
-                continue;
-            }
-            let mine = sc.processes[k].controls();
-            if mine.is_empty() {
-                continue;
-            }
-            let blocker = (0..sc.processes.len()).find(|&j| {
-                j != k
-                    && self.procs[j].is_open()
-                    && sc.processes[j].priority > sc.processes[k].priority
-                    && sc.processes[j].controls().iter().any(|c| mine.contains(c))
-            });
-            match blocker {
-                Some(j) => {
-                    let reason = format!(
-                        "{} (priority {}) holds a shared control",
-                        sc.processes[j].id, sc.processes[j].priority
-                    );
-                    self.transition(k, t, ProcessState::Frozen, &reason);
-                    self.procs[k].task.synced = false;
-                }
-                None if self.procs[k].state() == ProcessState::Frozen => {
-                    self.transition(
-                        k,
-                        t,
-                        ProcessState::Active,
-                        "no higher-priority process holds its controls",
-                    );
-                }
-                None => {}
-            }
+        if std::mem::take(&mut self.dirty) {
+            self.arbitrate(t);
         }
-        // 4. the command
-        let mut cmd = *base;
+        // 4. the command: what each step walks is listed anew only after a change of state
+        if self.lists_stale {
+            self.make_lists();
+        }
         // controls a process has taken over keep their last commanded value when it closes
-        if self.taken_over_stale {
-            self.taken_over.clear();
-            for (k, p) in sc.processes.iter().enumerate() {
-                if self.procs[k].state() != ProcessState::NotOpen {
-                    for c in p.controls() {
-                        if !self.taken_over.contains(c) {
-                            self.taken_over.push(*c);
-                        }
-                    }
-                }
-            }
-            self.taken_over_stale = false;
-        }
         for c in &self.taken_over {
-            c.set(&mut cmd, c.get(previous));
+            c.set(cmd, c.get(previous));
         }
         cmd.rain = previous.rain;
         cmd.runway_mu = previous.runway_mu;
         cmd.wind_gates = previous.wind_gates;
         let limits = &model.aircraft.controls;
         let mut yaw_damper = 0.0;
-        for i in 0..self.other_procs.len() {
-            let k = self.other_procs[i];
+        for i in 0..self.active_others.len() {
+            let k = self.active_others[i];
             let p = &sc.processes[k];
             let st = self.procs[k].state();
             match (&p.kind, st) {
@@ -466,7 +408,7 @@ impl<'s> Executor<'s> {
                                 c.limit(limits).clamp(current + dir * rates_per_s[j] * dt)
                             }
                         };
-                        c.set(&mut cmd, value);
+                        c.set(cmd, value);
                     }
                     if reached && p.to.is_none() {
                         self.transition(k, t, ProcessState::Closed, "objective reached");
@@ -486,13 +428,10 @@ impl<'s> Executor<'s> {
                     } else {
                         t - self.procs[k].opened_s
                     };
-                    c.set(&mut cmd, c.limit(limits).clamp(table.eval_1d(tt) + offset));
+                    c.set(cmd, c.limit(limits).clamp(table.eval_1d(tt) + offset));
                 }
                 (Kind::Freeze(FreezeTarget::Control(c)), ProcessState::Active) => {
-                    c.set(
-                        &mut cmd,
-                        self.procs[k].values.first().copied().unwrap_or(0.0),
-                    );
+                    c.set(cmd, self.procs[k].values.first().copied().unwrap_or(0.0));
                 }
                 (Kind::YawDamper { gain, washout_s }, ProcessState::Active) => {
                     let r = state[ix::RATES + 2];
@@ -506,19 +445,188 @@ impl<'s> Executor<'s> {
         }
         // observers observe (those with an observation due: the others would only
         // repeat their error); tasks move their controls
-        let mut due = VarSet::EMPTY;
-        self.due_observers.clear();
-        for &k in &self.observer_procs {
-            if self.procs[k].state() != ProcessState::Active {
+        if t + self.half_step_s >= self.next_observation_s {
+            self.observe(t, obs);
+        }
+        for i in 0..self.active_tasks.len() {
+            let k = self.active_tasks[i];
+            let Kind::Task(task) = &sc.processes[k].kind else {
+                continue;
+            };
+            if !self.procs[k].task.synced {
+                let values = task.controls.iter().map(|c| c.get(previous)).collect();
+                self.procs[k].task = TaskRun::start(values, t);
+            }
+            for (ci, c) in task.controls.iter().enumerate() {
+                // the observers' errors count only when the update is due (between
+                // updates the task holds its value: what `Task::update` returns)
+                let v = if task.is_due(&self.procs[k].task, ci, t, self.half_step_s) {
+                    let (mut rate, mut offset) = (0.0, 0.0);
+                    for &(j, m) in &self.feeds[k][ci] {
+                        if self.procs[j].state() != ProcessState::Active {
+                            continue;
+                        }
+                        if let Kind::Observer(list) = &sc.processes[j].kind {
+                            let u = list[m].gain * self.procs[j].observers[m].error;
+                            match list[m].action {
+                                Action::Integral => rate += u,
+                                Action::Proportional => offset += u,
+                            }
+                        }
+                    }
+                    // the task's limits lie inside the aircraft's
+                    task.update(
+                        &mut self.procs[k].task,
+                        ci,
+                        t,
+                        rate,
+                        offset,
+                        self.half_step_s,
+                    )
+                } else {
+                    self.procs[k].task.values[ci]
+                };
+                c.set(cmd, v);
+            }
+        }
+        cmd.rudder = limits.rudder.clamp(cmd.rudder + yaw_damper);
+    }
+
+    /// Step 2 of [`Executor::command`]: processes open when their source event is
+    /// just recognised (after their delay) and close when their target event is.
+    fn open_and_close(&mut self, t: f64, state: &StateVec, previous: &Controls) {
+        let sc = self.scenario;
+        for k in 0..sc.processes.len() {
+            let p = &sc.processes[k];
+            let st = self.procs[k].state();
+            if st == ProcessState::NotOpen {
+                if self.procs[k].open_at.is_none()
+                    && self.events[p.from].state == EventState::JustRecognized
+                {
+                    self.procs[k].open_at = Some(t + p.delay_s);
+                    self.pending_opens += 1;
+                }
+                if let Some(at) = self.procs[k].open_at
+                    && t + self.half_step_s >= at
+                {
+                    self.pending_opens -= 1;
+                    self.open(k, t, state, previous);
+                    let reason = format!("source event {} recognised", sc.events[p.from].id);
+                    self.transition(k, t, ProcessState::Active, &reason);
+                }
+            } else if self.procs[k].is_open()
+                && let Some(to) = p.to
+                && self.events[to].state == EventState::JustRecognized
+            {
+                let reason = format!("target event {} recognised", sc.events[to].id);
+                self.transition(k, t, ProcessState::Closed, &reason);
+            }
+        }
+    }
+
+    /// Step 3 of [`Executor::command`]: of the open processes sharing a control, the
+    /// one of the highest priority runs, the others are frozen.
+    fn arbitrate(&mut self, t: f64) {
+        let sc = self.scenario;
+        for k in 0..sc.processes.len() {
+            if !self.procs[k].is_open() {
                 continue;
             }
-            if let Kind::Observer(list) = &sc.processes[k].kind {
-                for (j, (eo, run)) in list.iter().zip(&self.procs[k].observers).enumerate() {
-                    if !run.waits(t, self.half_step_s) {
-                        due.insert(eo.variable);
-                        self.due_observers.push((k, j));
+            let mine = sc.processes[k].controls();
+            if mine.is_empty() {
+                continue;
+            }
+            let blocker = (0..sc.processes.len()).find(|&j| {
+                j != k
+                    && self.procs[j].is_open()
+                    && sc.processes[j].priority > sc.processes[k].priority
+                    && sc.processes[j].controls().iter().any(|c| mine.contains(c))
+            });
+            match blocker {
+                Some(j) => {
+                    let reason = format!(
+                        "{} (priority {}) holds a shared control",
+                        sc.processes[j].id, sc.processes[j].priority
+                    );
+                    self.transition(k, t, ProcessState::Frozen, &reason);
+                    self.procs[k].task.synced = false;
+                }
+                None if self.procs[k].state() == ProcessState::Frozen => {
+                    self.transition(
+                        k,
+                        t,
+                        ProcessState::Active,
+                        "no higher-priority process holds its controls",
+                    );
+                }
+                None => {}
+            }
+        }
+    }
+
+    /// Lists, after a change of state, what [`Executor::command`] walks at each step:
+    /// the taken-over controls, the other processes with something to do, the active
+    /// observers and tasks (the lists have room for all: no allocation).
+    fn make_lists(&mut self) {
+        let sc = self.scenario;
+        self.taken_over.clear();
+        for (k, p) in sc.processes.iter().enumerate() {
+            if self.procs[k].state() != ProcessState::NotOpen {
+                for c in p.controls() {
+                    if !self.taken_over.contains(c) {
+                        self.taken_over.push(*c);
                     }
                 }
+            }
+        }
+        self.active_others.clear();
+        for &k in &self.other_procs {
+            let acts = match self.procs[k].state() {
+                ProcessState::Active => true,
+                // a closed W, R or Y process keeps its condition ended
+                ProcessState::Closed => matches!(
+                    sc.processes[k].kind,
+                    Kind::Wind { .. } | Kind::Rain { .. } | Kind::Runway { .. }
+                ),
+                ProcessState::NotOpen | ProcessState::Frozen => false,
+            };
+            if acts {
+                self.active_others.push(k);
+            }
+        }
+        self.active_observers.clear();
+        for &k in &self.observer_procs {
+            if let (Kind::Observer(list), ProcessState::Active) =
+                (&sc.processes[k].kind, self.procs[k].state())
+            {
+                self.active_observers
+                    .extend((0..list.len()).map(|j| (k, j)));
+            }
+        }
+        self.active_tasks.clear();
+        for &k in &self.task_procs {
+            if self.procs[k].state() == ProcessState::Active {
+                self.active_tasks.push(k);
+            }
+        }
+        self.next_observation_s = f64::NEG_INFINITY;
+        self.lists_stale = false;
+    }
+
+    /// The active observers with an observation due at `t` observe (the variables of
+    /// all of them asked for at once); the earliest next observation is kept.
+    fn observe(&mut self, t: f64, obs: &mut impl Observation) {
+        let sc = self.scenario;
+        let mut due = VarSet::EMPTY;
+        let mut next_s = f64::INFINITY;
+        self.due_observers.clear();
+        for &(k, j) in &self.active_observers {
+            let run = &self.procs[k].observers[j];
+            if run.waits(t, self.half_step_s) {
+                next_s = earliest(next_s, run.next_observation_s());
+            } else if let Kind::Observer(list) = &sc.processes[k].kind {
+                due.insert(list[j].variable);
+                self.due_observers.push((k, j));
             }
         }
         if !self.due_observers.is_empty() {
@@ -532,53 +640,15 @@ impl<'s> Executor<'s> {
                         Goal::Constant(g) => Some(g),
                         Goal::History(h) => self.history_value(h, t),
                     };
-                    let Some(goal) = goal else { continue };
-                    let run = &mut self.procs[k].observers[j];
-                    eo.observe(run, t, x, goal, self.half_step_s);
-                }
-            }
-        }
-        for &k in &self.task_procs {
-            if self.procs[k].state() != ProcessState::Active {
-                continue;
-            }
-            let Kind::Task(task) = &sc.processes[k].kind else {
-                continue;
-            };
-            if !self.procs[k].task.synced {
-                let values = task.controls.iter().map(|c| c.get(previous)).collect();
-                self.procs[k].task = TaskRun::start(values, t);
-            }
-            for (ci, c) in task.controls.iter().enumerate() {
-                let (mut rate, mut offset) = (0.0, 0.0);
-                // the observers' errors count only when the update is due
-                let due = task.is_due(&self.procs[k].task, ci, t, self.half_step_s);
-                for &(j, m) in self.feeds[k][ci].iter().filter(|_| due) {
-                    if self.procs[j].state() != ProcessState::Active {
-                        continue;
-                    }
-                    if let Kind::Observer(list) = &sc.processes[j].kind {
-                        let u = list[m].gain * self.procs[j].observers[m].error;
-                        match list[m].action {
-                            Action::Integral => rate += u,
-                            Action::Proportional => offset += u,
-                        }
+                    if let Some(goal) = goal {
+                        let run = &mut self.procs[k].observers[j];
+                        eo.observe(run, t, x, goal, self.half_step_s);
                     }
                 }
-                // the task's limits lie inside the aircraft's
-                let v = task.update(
-                    &mut self.procs[k].task,
-                    ci,
-                    t,
-                    rate,
-                    offset,
-                    self.half_step_s,
-                );
-                c.set(&mut cmd, v);
+                next_s = earliest(next_s, self.procs[k].observers[j].next_observation_s());
             }
         }
-        cmd.rudder = limits.rudder.clamp(cmd.rudder + yaw_damper);
-        cmd
+        self.next_observation_s = next_s;
     }
 
     /// The value of H process `h` now, if it is open.
@@ -726,6 +796,16 @@ impl<'s> Executor<'s> {
             },
             None => Ending::Completed,
         }
+    }
+}
+
+/// The earlier of two observation times; a NaN time counts as due at once (an
+/// observer waits only while `t < next` holds, which NaN never does).
+fn earliest(a: f64, b: f64) -> f64 {
+    if b.is_nan() {
+        f64::NEG_INFINITY
+    } else {
+        a.min(b)
     }
 }
 

@@ -266,12 +266,18 @@ impl ResolvedSchedule {
     /// The command at time `t`: `initial` with every scheduled control set.
     pub fn command(&self, t: f64, initial: &Controls) -> Controls {
         let mut c = *initial;
+        self.set_controls(t, &mut c);
+        c
+    }
+
+    /// Sets every scheduled control of `c` to its value at time `t` (the others are
+    /// left as they are): [`ResolvedSchedule::command`] in place.
+    pub fn set_controls(&self, t: f64, c: &mut Controls) {
         for (s, v0, base) in &self.segments {
             if s.start_s <= t {
-                s.control.set(&mut c, value_at(s, *v0, *base, t));
+                s.control.set(c, value_at(s, *v0, *base, t));
             }
         }
-        c
     }
 }
 

@@ -248,14 +248,15 @@ impl TreeRun {
             }
             hit
         };
-        let (flight, summary, _log) = match simulate::run_until(&case, ended_by_impact) {
-            Ok(r) => r,
-            Err(e) => {
-                record.reason = Some(e.to_string());
-                record.wall_s = started.elapsed().as_secs_f64();
-                return record;
-            }
-        };
+        let (flight, summary, _log) =
+            match simulate::run_until(&case, IMPACT_READS, ended_by_impact) {
+                Ok(r) => r,
+                Err(e) => {
+                    record.reason = Some(e.to_string());
+                    record.wall_s = started.elapsed().as_secs_f64();
+                    return record;
+                }
+            };
         record.simulated_s = summary.simulated_s;
         record.event_times = summary
             .event_times
@@ -320,6 +321,10 @@ impl TreeRun {
         record
     }
 }
+
+/// The variables the terrain-impact check of a branch reads at each sample.
+const IMPACT_READS: crate::vars::VarSet =
+    crate::vars::VarSet::of(&[Var::Time, Var::HeightAgl, Var::RadioAlt, Var::Gear]);
 
 /// Whether the airframe meets the terrain at a sample with CG height above the
 /// terrain `height_agl_m`, lowest gear contact point height `radio_altitude_m`

@@ -409,8 +409,7 @@ pub fn run_until(
             break;
         }
         executor.freeze_states(&mut sim);
-        // nothing is stale: what is not computed is NaN
-        o.fill(f64::NAN);
+        // (what is not computed is stale: the executor reads only what it asks for)
         if step % every == 0 {
             sim.observe_into_and_keep(sample_vars, &mut o);
             if geodetic {

@@ -65,6 +65,29 @@ pub struct RunLog {
     pub processes: Vec<Transition>,
 }
 
+/// An elementary observer of an active observer process, as the executor walks it:
+/// process `k`, observer `j`, its variable, and its next observation (a copy of
+/// [`ObserverRun::next_observation_s`], kept with each observation).
+#[derive(Debug, Clone, Copy)]
+struct ActiveObserver {
+    k: usize,
+    j: usize,
+    variable: Var,
+    next_s: f64,
+}
+
+/// A control of an active task process, as the executor walks it: process `k`, its
+/// control `ci`, and copies of the task's next update time and value of it (kept
+/// with each update), which the control holds between updates.
+#[derive(Debug, Clone, Copy)]
+struct ActiveTaskControl {
+    k: usize,
+    ci: usize,
+    control: ControlId,
+    next_update_s: f64,
+    value: f64,
+}
+
 #[derive(Debug, Clone, Default)]
 struct ProcRun {
     state: Option<ProcessState>,
@@ -116,10 +139,10 @@ pub struct Executor<'s> {
     /// The processes of `other_procs` with something to do in their present state
     /// (active, or closed and resetting a condition: W, R, Y), ascending.
     active_others: Vec<usize>,
-    /// The (observer process, elementary observer) pairs of the active observer
-    /// processes, and the active task processes, ascending.
-    active_observers: Vec<(usize, usize)>,
-    active_tasks: Vec<usize>,
+    /// The elementary observers of the active observer processes, and the controls
+    /// of the active task processes, in the order of work.
+    active_observers: Vec<ActiveObserver>,
+    active_task_controls: Vec<ActiveTaskControl>,
     /// The earliest next observation of the active observers (−∞: not known, look):
     /// before it, no observer is due and none is looked at.
     next_observation_s: f64,
@@ -127,9 +150,9 @@ pub struct Executor<'s> {
     pending_opens: usize,
     /// The events not recognised for good (ascending: the order of work).
     live_events: Vec<usize>,
-    /// The (observer process, elementary observer) pairs with an observation due
-    /// now (room for all of them: no allocation during the run).
-    due_observers: Vec<(usize, usize)>,
+    /// The entries of `active_observers` with an observation due now (room for all
+    /// of them: no allocation during the run).
+    due_observers: Vec<usize>,
     /// For each task process and each of its controls: the (observer process,
     /// elementary observer) pairs that feed it.
     feeds: Vec<Vec<Vec<(usize, usize)>>>,
@@ -214,7 +237,16 @@ impl<'s> Executor<'s> {
             lists_stale: true,
             active_others: Vec::with_capacity(scenario.processes.len()),
             active_observers: Vec::with_capacity(n_elementary),
-            active_tasks: Vec::with_capacity(scenario.processes.len()),
+            active_task_controls: Vec::with_capacity(
+                scenario
+                    .processes
+                    .iter()
+                    .map(|p| match &p.kind {
+                        Kind::Task(task) => task.controls.len(),
+                        _ => 0,
+                    })
+                    .sum(),
+            ),
             next_observation_s: f64::NEG_INFINITY,
             pending_opens: 0,
             live_events: (0..scenario.events.len()).collect(),
@@ -324,7 +356,7 @@ impl<'s> Executor<'s> {
         }
         // 4. the command: what each step walks is listed anew only after a change of state
         if self.lists_stale {
-            self.make_lists();
+            self.make_lists(t, previous);
         }
         // controls a process has taken over keep their last commanded value when it closes
         for c in &self.taken_over {
@@ -448,46 +480,39 @@ impl<'s> Executor<'s> {
         if t + self.half_step_s >= self.next_observation_s {
             self.observe(t, obs);
         }
-        for i in 0..self.active_tasks.len() {
-            let k = self.active_tasks[i];
-            let Kind::Task(task) = &sc.processes[k].kind else {
-                continue;
-            };
-            if !self.procs[k].task.synced {
-                let values = task.controls.iter().map(|c| c.get(previous)).collect();
-                self.procs[k].task = TaskRun::start(values, t);
-            }
-            for (ci, c) in task.controls.iter().enumerate() {
-                // the observers' errors count only when the update is due (between
-                // updates the task holds its value: what `Task::update` returns)
-                let v = if task.is_due(&self.procs[k].task, ci, t, self.half_step_s) {
-                    let (mut rate, mut offset) = (0.0, 0.0);
-                    for &(j, m) in &self.feeds[k][ci] {
-                        if self.procs[j].state() != ProcessState::Active {
-                            continue;
-                        }
-                        if let Kind::Observer(list) = &sc.processes[j].kind {
-                            let u = list[m].gain * self.procs[j].observers[m].error;
-                            match list[m].action {
-                                Action::Integral => rate += u,
-                                Action::Proportional => offset += u,
-                            }
+        let due_by = t + self.half_step_s;
+        for i in 0..self.active_task_controls.len() {
+            let tc = self.active_task_controls[i];
+            // between updates the control holds the task's value (what `Task::update`
+            // returns when not due); the observers' errors count only at an update
+            let v = if due_by >= tc.next_update_s {
+                let (k, ci) = (tc.k, tc.ci);
+                let Kind::Task(task) = &sc.processes[k].kind else {
+                    continue;
+                };
+                let (mut rate, mut offset) = (0.0, 0.0);
+                for &(j, m) in &self.feeds[k][ci] {
+                    if self.procs[j].state() != ProcessState::Active {
+                        continue;
+                    }
+                    if let Kind::Observer(list) = &sc.processes[j].kind {
+                        let u = list[m].gain * self.procs[j].observers[m].error;
+                        match list[m].action {
+                            Action::Integral => rate += u,
+                            Action::Proportional => offset += u,
                         }
                     }
-                    // the task's limits lie inside the aircraft's
-                    task.update(
-                        &mut self.procs[k].task,
-                        ci,
-                        t,
-                        rate,
-                        offset,
-                        self.half_step_s,
-                    )
-                } else {
-                    self.procs[k].task.values[ci]
-                };
-                c.set(cmd, v);
-            }
+                }
+                // the task's limits lie inside the aircraft's
+                let run = &mut self.procs[k].task;
+                let v = task.update(run, ci, t, rate, offset, self.half_step_s);
+                self.active_task_controls[i].next_update_s = run.next_update_s[ci];
+                self.active_task_controls[i].value = v;
+                v
+            } else {
+                tc.value
+            };
+            tc.control.set(cmd, v);
         }
         cmd.rudder = limits.rudder.clamp(cmd.rudder + yaw_damper);
     }
@@ -566,8 +591,10 @@ impl<'s> Executor<'s> {
 
     /// Lists, after a change of state, what [`Executor::command`] walks at each step:
     /// the taken-over controls, the other processes with something to do, the active
-    /// observers and tasks (the lists have room for all: no allocation).
-    fn make_lists(&mut self) {
+    /// observers and the controls of the active tasks (the lists have room for all: no
+    /// allocation). A task that has just become active starts from the controls'
+    /// present values (`previous`).
+    fn make_lists(&mut self, t: f64, previous: &Controls) {
         let sc = self.scenario;
         self.taken_over.clear();
         for (k, p) in sc.processes.iter().enumerate() {
@@ -599,14 +626,36 @@ impl<'s> Executor<'s> {
             if let (Kind::Observer(list), ProcessState::Active) =
                 (&sc.processes[k].kind, self.procs[k].state())
             {
-                self.active_observers
-                    .extend((0..list.len()).map(|j| (k, j)));
+                for (j, (eo, run)) in list.iter().zip(&self.procs[k].observers).enumerate() {
+                    self.active_observers.push(ActiveObserver {
+                        k,
+                        j,
+                        variable: eo.variable,
+                        next_s: run.next_observation_s(),
+                    });
+                }
             }
         }
-        self.active_tasks.clear();
+        self.active_task_controls.clear();
         for &k in &self.task_procs {
-            if self.procs[k].state() == ProcessState::Active {
-                self.active_tasks.push(k);
+            let (Kind::Task(task), ProcessState::Active) =
+                (&sc.processes[k].kind, self.procs[k].state())
+            else {
+                continue;
+            };
+            if !self.procs[k].task.synced {
+                let values = task.controls.iter().map(|c| c.get(previous)).collect();
+                self.procs[k].task = TaskRun::start(values, t);
+            }
+            let run = &self.procs[k].task;
+            for (ci, c) in task.controls.iter().enumerate() {
+                self.active_task_controls.push(ActiveTaskControl {
+                    k,
+                    ci,
+                    control: *c,
+                    next_update_s: run.next_update_s[ci],
+                    value: run.values[ci],
+                });
             }
         }
         self.next_observation_s = f64::NEG_INFINITY;
@@ -617,22 +666,21 @@ impl<'s> Executor<'s> {
     /// all of them asked for at once); the earliest next observation is kept.
     fn observe(&mut self, t: f64, obs: &mut impl Observation) {
         let sc = self.scenario;
+        let due_by = t + self.half_step_s;
         let mut due = VarSet::EMPTY;
-        let mut next_s = f64::INFINITY;
         self.due_observers.clear();
-        for &(k, j) in &self.active_observers {
-            let run = &self.procs[k].observers[j];
-            if run.waits(t, self.half_step_s) {
-                next_s = earliest(next_s, run.next_observation_s());
-            } else if let Kind::Observer(list) = &sc.processes[k].kind {
-                due.insert(list[j].variable);
-                self.due_observers.push((k, j));
+        for (i, a) in self.active_observers.iter().enumerate() {
+            // (`ObserverRun::waits` is `due_by < next`)
+            if !(due_by < a.next_s) {
+                due.insert(a.variable);
+                self.due_observers.push(i);
             }
         }
         if !self.due_observers.is_empty() {
             let o = obs.values_of(due);
             for d in 0..self.due_observers.len() {
-                let (k, j) = self.due_observers[d];
+                let i = self.due_observers[d];
+                let (k, j) = (self.active_observers[i].k, self.active_observers[i].j);
                 if let Kind::Observer(list) = &sc.processes[k].kind {
                     let eo = &list[j];
                     let x = o[eo.variable as usize];
@@ -645,10 +693,13 @@ impl<'s> Executor<'s> {
                         eo.observe(run, t, x, goal, self.half_step_s);
                     }
                 }
-                next_s = earliest(next_s, self.procs[k].observers[j].next_observation_s());
+                self.active_observers[i].next_s = self.procs[k].observers[j].next_observation_s();
             }
         }
-        self.next_observation_s = next_s;
+        self.next_observation_s = self
+            .active_observers
+            .iter()
+            .fold(f64::INFINITY, |m, a| earliest(m, a.next_s));
     }
 
     /// The value of H process `h` now, if it is open.

@@ -670,8 +670,9 @@ impl<'s> Executor<'s> {
         let mut due = VarSet::EMPTY;
         self.due_observers.clear();
         for (i, a) in self.active_observers.iter().enumerate() {
-            // (`ObserverRun::waits` is `due_by < next`)
-            if !(due_by < a.next_s) {
+            // what `ObserverRun::waits` says (a NaN time waits for nothing)
+            let waits = due_by < a.next_s;
+            if !waits {
                 due.insert(a.variable);
                 self.due_observers.push(i);
             }

@@ -308,16 +308,69 @@ impl Term {
     }
 }
 
+/// A term that is a constant, at most one input and a short one-argument table
+/// (stored inline): `value · inputs[factor] · table(inputs[arg])`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct TabledTerm {
+    value: f64,
+    /// The input multiplied by, if any.
+    factor: Option<usize>,
+    arg: usize,
+    table_at_zero: f64,
+    table: InlineTable,
+}
+
+impl TabledTerm {
+    fn of(t: &Term) -> Option<TabledTerm> {
+        let Lookup::Inline { arg, table } = &t.lookup else {
+            return None;
+        };
+        let factor = match t.factors.as_slice() {
+            [] => None,
+            [f] => Some((*f).min(N_AERO_INPUTS - 1)),
+            _ => return None,
+        };
+        Some(TabledTerm {
+            value: t.value,
+            factor,
+            arg: *arg,
+            table_at_zero: t.table_at_zero,
+            table: *table,
+        })
+    }
+
+    /// The same value as [`Term::eval`] of the term it was made from.
+    #[inline(always)]
+    fn eval(&self, inputs: &[f64; N_AERO_INPUTS]) -> f64 {
+        let c = match self.factor {
+            None => self.value,
+            Some(f) => self.value * inputs[f],
+        };
+        if c == 0.0 {
+            return 0.0;
+        }
+        let x = inputs[self.arg];
+        c * if x == 0.0 {
+            self.table_at_zero
+        } else {
+            self.table.eval(x)
+        }
+    }
+}
+
 /// The terms of one coefficient axis, with a flat form compiled from them for
 /// evaluation: the constant terms summed once, the terms that are a constant
 /// times one input (most of a derivative build-up) as (constant, input) pairs
-/// in one contiguous list, and the rest (tables, several factors) as terms.
+/// in one contiguous list, the terms of at most one input and a short inline
+/// table (CLα, CD0, the rain increments, a control's Mach table) in another, and
+/// the rest (larger tables, several factors) as terms.
 /// The sum is the same as the terms' sum up to the order of the additions.
 #[derive(Debug, Clone, Default)]
 pub struct AxisTerms {
     terms: Vec<Term>,
     constant: f64,
     linear: Vec<(f64, usize)>,
+    tabled: Vec<TabledTerm>,
     general: Vec<Term>,
 }
 
@@ -332,7 +385,10 @@ impl AxisTerms {
             match (t.factors.as_slice(), &t.table) {
                 ([], None) => axis.constant += t.value,
                 ([f], None) => axis.linear.push((t.value, *f)),
-                _ => axis.general.push(t.clone()),
+                _ => match TabledTerm::of(t) {
+                    Some(tabled) => axis.tabled.push(tabled),
+                    None => axis.general.push(t.clone()),
+                },
             }
         }
         axis
@@ -349,6 +405,9 @@ impl AxisTerms {
         let mut c = self.constant;
         for &(value, input) in &self.linear {
             c += value * inputs.get(input).copied().unwrap_or(0.0);
+        }
+        for t in &self.tabled {
+            c += t.eval(inputs);
         }
         for t in &self.general {
             c += t.eval(inputs);
@@ -483,5 +542,49 @@ impl AeroModel {
             self.axis(Axis::Pitch, inputs),
             self.axis(Axis::Yaw, inputs),
         ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The compiled form of each axis (constants summed, linear pairs, inline
+    /// tabled terms, the rest) against the definition: the plain sum of the
+    /// commuter's terms, each evaluated on its own, on inputs spread over and
+    /// beyond the tables' breakpoints, with zeros (the rain and control fast
+    /// paths) mixed in. Only the order of the additions differs: 1e-12.
+    #[test]
+    fn compiled_axes_sum_the_terms() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/aircraft/commuter.toml");
+        let ac = crate::aircraft::Aircraft::load(&path).unwrap();
+        let mut seed = 0x9E37_79B9_7F4A_7C15_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut tabled = 0;
+        for axis in &ac.aero.axes {
+            tabled += axis.tabled.len();
+        }
+        assert!(tabled >= 8, "{tabled} inline tabled terms");
+        for _ in 0..2000 {
+            let mut inputs = [0.0; N_AERO_INPUTS];
+            for v in inputs.iter_mut() {
+                let r = next();
+                *v = if r < 0.2 { 0.0 } else { (next() - 0.5) * 4.0 };
+            }
+            for axis in &ac.aero.axes {
+                let by_terms: f64 = axis.terms().iter().map(|t| t.eval(&inputs)).sum();
+                let compiled = axis.eval(&inputs);
+                assert!(
+                    (compiled - by_terms).abs() <= 1e-12 * (1.0 + by_terms.abs()),
+                    "{compiled} vs {by_terms}"
+                );
+            }
+        }
     }
 }

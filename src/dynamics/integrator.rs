@@ -135,33 +135,26 @@ fn move_toward(current: f64, target: f64, limit: &ControlLimit, dt: f64) -> f64 
     current + (target - current).clamp(-max_step, max_step)
 }
 
-/// Applies the actuators' rate and position limits to a command.
-pub fn actuate(
-    current: &Controls,
-    command: &Controls,
-    limits: &ControlLimits,
-    dt: f64,
-) -> Controls {
-    let mut next = *command;
-    next.elevator = move_toward(current.elevator, command.elevator, &limits.elevator, dt);
-    next.aileron = move_toward(current.aileron, command.aileron, &limits.aileron, dt);
-    next.rudder = move_toward(current.rudder, command.rudder, &limits.rudder, dt);
-    next.flap = move_toward(current.flap, command.flap, &limits.flap, dt);
-    next.gear = move_toward(current.gear, command.gear, &limits.gear, dt);
-    next.spoiler = move_toward(current.spoiler, command.spoiler, &limits.spoiler, dt);
-    next.airbrake = move_toward(current.airbrake, command.airbrake, &limits.airbrake, dt);
-    next.brake_left = move_toward(current.brake_left, command.brake_left, &limits.brake, dt);
-    next.brake_right = move_toward(current.brake_right, command.brake_right, &limits.brake, dt);
-    next.steering = move_toward(current.steering, command.steering, &limits.steering, dt);
+/// Applies the actuators' rate and position limits to a command: `current`
+/// becomes the command with each rate-limited control moved toward it from where
+/// it stood (written in place: no copy of the whole [`Controls`] returned).
+pub fn actuate(current: &mut Controls, command: &Controls, limits: &ControlLimits, dt: f64) {
+    let was = *current;
+    *current = *command;
+    let next = current;
+    next.elevator = move_toward(was.elevator, command.elevator, &limits.elevator, dt);
+    next.aileron = move_toward(was.aileron, command.aileron, &limits.aileron, dt);
+    next.rudder = move_toward(was.rudder, command.rudder, &limits.rudder, dt);
+    next.flap = move_toward(was.flap, command.flap, &limits.flap, dt);
+    next.gear = move_toward(was.gear, command.gear, &limits.gear, dt);
+    next.spoiler = move_toward(was.spoiler, command.spoiler, &limits.spoiler, dt);
+    next.airbrake = move_toward(was.airbrake, command.airbrake, &limits.airbrake, dt);
+    next.brake_left = move_toward(was.brake_left, command.brake_left, &limits.brake, dt);
+    next.brake_right = move_toward(was.brake_right, command.brake_right, &limits.brake, dt);
+    next.steering = move_toward(was.steering, command.steering, &limits.steering, dt);
     for k in 0..MAX_ENGINES {
-        next.throttle[k] = move_toward(
-            current.throttle[k],
-            command.throttle[k],
-            &limits.throttle,
-            dt,
-        );
+        next.throttle[k] = move_toward(was.throttle[k], command.throttle[k], &limits.throttle, dt);
     }
-    next
 }
 
 /// Clamps a command to the control limits without rate limiting (initial conditions).
@@ -229,7 +222,12 @@ impl<'m> Simulation<'m> {
     /// Advances one step with `command` (rate-limited by the actuators).
     pub fn step(&mut self, command: &Controls) -> Result<(), Divergence> {
         let dt = self.dt_s;
-        self.controls = actuate(&self.controls, command, &self.model.aircraft.controls, dt);
+        actuate(
+            &mut self.controls,
+            command,
+            &self.model.aircraft.controls,
+            dt,
+        );
         let u = &self.controls;
         let t = self.time_s;
         let x = &self.state;

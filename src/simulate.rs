@@ -6,7 +6,9 @@
 //! kept and the summary says what happened.
 
 use crate::dynamics::Simulation;
-use crate::dynamics::model::{Controls, FORCE_OUTPUTS, Model, Outputs, StateVec, state_from};
+use crate::dynamics::model::{
+    Controls, FORCE_OUTPUTS, GEAR_OUTPUTS, Model, Outputs, StateVec, state_from,
+};
 use crate::dynamics::trim::{self, Trim, TrimError};
 use crate::scenario::case::{Case, InitialCondition};
 use crate::scenario::executor::{Executor, Observation};
@@ -71,8 +73,9 @@ pub use crate::scenario::executor::{Ending as RunStatus, RunLog};
 
 /// The executor's observation of a run after a step: a variable is computed when
 /// the executor first asks for it (the recorded ones at a recorded sample); the time
-/// needs no model evaluation, and only the variables of the forces need a full one,
-/// whose derivative the next step then reuses ([`Simulation::observe_into_and_keep`]).
+/// needs no model evaluation, the gear loads alone the struts only, and the other
+/// variables of the forces a full one, whose derivative the next step then reuses
+/// ([`Simulation::observe_into_and_keep`]).
 /// A full evaluation gives every variable of the forces (they cost little more than
 /// the evaluation itself), so that it is made at most once per step.
 struct StepObservation<'a, 'm> {
@@ -112,10 +115,13 @@ impl Observation for StepObservation<'_, '_> {
 }
 
 /// What an observation of `vars` computes: those, and all the variables of the forces
-/// if it needs the full evaluation for one of them.
+/// if it needs the full evaluation for one of them, or all the gear loads' if those
+/// are the only ones of the forces it needs ([`GEAR_OUTPUTS`], the struts alone).
 fn observation_of(vars: VarSet) -> VarSet {
-    if vars.intersects(FORCE_OUTPUTS) {
+    if vars.difference(GEAR_OUTPUTS).intersects(FORCE_OUTPUTS) {
         vars.union(FORCE_OUTPUTS)
+    } else if vars.intersects(GEAR_OUTPUTS) {
+        vars.union(GEAR_OUTPUTS)
     } else {
         vars
     }

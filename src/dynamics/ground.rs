@@ -197,7 +197,7 @@ pub fn stroke_time_constant_s(strut: &Strut) -> f64 {
 /// strut at stroke `stroke_m` (zero force, and the stroke extending, when it
 /// does not touch).
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 pub fn strut_force(
     strut: &Strut,
     ground: &Ground,

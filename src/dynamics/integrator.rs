@@ -23,7 +23,10 @@
 //! the vocabulary's limits stops with a [`Divergence`] naming the variable,
 //! its value and the time; it never panics.
 
-use super::model::{Controls, FORCE_OUTPUTS, Model, N_STATE, Outputs, StatePart, StateVec, ix};
+use super::model::{
+    Controls, FORCE_OUTPUTS, GEAR_OUTPUTS, Model, N_STATE, Outputs, StatePart, StateVec, ix,
+    set_gear_outputs,
+};
 use crate::aircraft::{ControlLimit, ControlLimits, MAX_ENGINES};
 use crate::vars::{Var, VarSet};
 
@@ -126,6 +129,16 @@ struct Kept {
     controls: Controls,
     derivative: Option<StateVec>,
     part: StatePart,
+}
+
+impl Kept {
+    /// Whether the evaluation belongs to time `t_s` and state `x` (the state compared
+    /// as a slice of numbers: nalgebra's matrix comparison walks an iterator, several
+    /// times dearer).
+    #[inline]
+    fn is_at(&self, t_s: f64, x: &StateVec) -> bool {
+        self.part.time_s == t_s && self.state.as_slice() == x.as_slice()
+    }
 }
 
 #[inline]
@@ -237,7 +250,7 @@ impl<'m> Simulation<'m> {
         let k1 = match &self.kept {
             // observed at this very time and state: the same numbers, with the controls
             // the same, or from the observation's control-free part if only they moved
-            Some(k) if k.part.time_s == t && k.state == *x => {
+            Some(k) if k.is_at(t, x) => {
                 if let Some(derivative) = k.derivative.filter(|_| k.controls == *u) {
                     derivative
                 } else if k.controls.wind_gates == u.wind_gates {
@@ -301,19 +314,15 @@ impl<'m> Simulation<'m> {
     /// [`Simulation::observe_and_keep`] of the variables in `needed` (the others are
     /// left exact or NaN, see [`Model::derivatives`]), written into `o`. If none of
     /// them needs the forces ([`FORCE_OUTPUTS`]), the observation is the state part
-    /// of an evaluation only, and the next step's first stage reuses that part. A
+    /// of an evaluation only, and the next step's first stage reuses that part; if
+    /// the only ones are the gear loads ([`GEAR_OUTPUTS`]), the struts are evaluated
+    /// without the rest of the forces ([`Model::gear_loads`]). A
     /// second observation at the same time, state and controls (more variables)
     /// reuses the state part of the first.
     pub fn observe_into_and_keep(&mut self, needed: VarSet, o: &mut Outputs) {
         let model = self.model;
         let kept = match &mut self.kept {
-            Some(k)
-                if k.part.time_s == self.time_s
-                    && k.state == self.state
-                    && k.controls == self.controls =>
-            {
-                k
-            }
+            Some(k) if k.is_at(self.time_s, &self.state) && k.controls == self.controls => k,
             // an earlier point's: overwritten in place (no copy of a new one)
             Some(k) => {
                 k.state = self.state;
@@ -329,7 +338,13 @@ impl<'m> Simulation<'m> {
                 part: model.state_part(self.time_s, &self.state, &self.controls.wind_gates),
             }),
         };
-        if needed.intersects(FORCE_OUTPUTS) {
+        let forces = needed.intersects(FORCE_OUTPUTS);
+        if forces && !needed.difference(GEAR_OUTPUTS).intersects(FORCE_OUTPUTS) {
+            // the gear loads only: the struts without the aerodynamics
+            model.state_outputs(&kept.part, &kept.state, &kept.controls, o, needed);
+            let loads = model.gear_loads(&kept.part, &kept.state, &kept.controls);
+            set_gear_outputs(o, &loads);
+        } else if forces {
             kept.derivative = Some(model.derivatives_with(
                 &kept.part,
                 &kept.state,

@@ -77,6 +77,18 @@ pub const FORCE_OUTPUTS: VarSet = VarSet::of(&[
     Var::EnergyRate,
 ]);
 
+/// The variables of the gear loads alone ([`Model::gear_loads`]: no full evaluation).
+pub const GEAR_OUTPUTS: VarSet =
+    VarSet::of(&[Var::OnGround, Var::LoadNose, Var::LoadLeft, Var::LoadRight]);
+
+/// Writes the [`GEAR_OUTPUTS`] of the nose, left and right struts' normal loads.
+pub fn set_gear_outputs(o: &mut Outputs, loads: &[f64; 3]) {
+    o[Var::OnGround as usize] = f64::from(u8::from(loads.iter().any(|l| *l > 0.0)));
+    o[Var::LoadNose as usize] = loads[0];
+    o[Var::LoadLeft as usize] = loads[1];
+    o[Var::LoadRight as usize] = loads[2];
+}
+
 /// Control positions (SI: rad; gear, brakes 0…1; levers −1…1) and engine failures.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Controls {
@@ -509,14 +521,13 @@ impl Model {
     ) -> StateVec {
         let ac = &self.aircraft;
         // the state part's fields by name (matrices and the wind by reference: no copies)
-        let (pos, vel_b, quat, omega) = (sp.pos, sp.vel_b, sp.quat, sp.omega);
+        let (vel_b, quat, omega) = (sp.vel_b, sp.quat, sp.omega);
         let (r_nb, r_bn) = (&sp.r_nb, &sp.r_bn);
         let (h_msl, vel_ned, wind) = (sp.h_msl, sp.vel_ned, &sp.wind);
         let (wind_b, vel_air_b, tas, v_safe) = (sp.wind_b, sp.vel_air_b, sp.tas, sp.v_safe);
         let (qbar, hp) = (sp.qbar, sp.hp);
-        let (spatial_gradient, height_agl) = (sp.spatial_gradient, sp.height_agl);
+        let spatial_gradient = sp.spatial_gradient;
         let body_from_wind = &sp.body_from_wind;
-        let ground = &self.env.ground;
 
         // aerodynamic inputs: the state's and the controls'
         let (b, c, s) = (ac.span_m, ac.chord_m, ac.wing_area_m2);
@@ -574,55 +585,7 @@ impl Model {
         }
 
         // ground reactions
-        let mut f_gear = Vector3::zeros();
-        let mut m_gear = Vector3::zeros();
-        let mut loads = [0.0; 3];
-        let gear_down = u.gear > GEAR_DOWN_LOCKED;
-        // a strut off the ground extends on its damper (the contact loop overrides this)
-        for (k, strut) in ac.gear.iter().enumerate().take(MAX_STRUTS) {
-            let stroke = x[ix::STROKE + k];
-            if stroke != 0.0 {
-                dx[ix::STROKE + k] = ground::free_stroke_rate_m_s(strut, stroke);
-            }
-        }
-        if height_agl < 20.0 {
-            let body_x = r_nb.column(0).into_owned();
-            let body_y = r_nb.column(1).into_owned();
-            let vel_ned = r_nb * vel_b;
-            let inputs = GearInputs {
-                brake_left: u.brake_left,
-                brake_right: u.brake_right,
-                steering_rad: u.steering,
-                mu: u.runway_mu.unwrap_or(ground.runway.mu),
-            };
-            for (k, strut) in ac.gear.iter().enumerate().take(MAX_STRUTS) {
-                if strut.retractable && !gear_down {
-                    continue;
-                }
-                let r = self.gear_body[k];
-                let contact = pos + r_nb * r;
-                let contact_vel = vel_ned + r_nb * omega.cross(&r);
-                let sf = ground::strut_force(
-                    strut,
-                    ground,
-                    &contact,
-                    &contact_vel,
-                    &body_x,
-                    &body_y,
-                    &inputs,
-                    x[ix::STROKE + k],
-                );
-                dx[ix::STROKE + k] = sf.stroke_rate_m_s;
-                if sf.normal_load_n > 0.0 {
-                    let fb = r_bn * sf.force_ned;
-                    f_gear += fb;
-                    m_gear += r.cross(&fb);
-                    if k < 3 {
-                        loads[k] = sf.normal_load_n;
-                    }
-                }
-            }
-        }
+        let (f_gear, m_gear, loads) = self.gear_reactions(sp, x, u, &mut dx);
 
         // translational dynamics
         let g = self.env.plane.gravity_m_s2(h_msl);
@@ -742,17 +705,85 @@ impl Model {
             set(o, Var::Drag, cd * qbar * s);
             set(o, Var::Thrust1, thrusts[0]);
             set(o, Var::Thrust2, thrusts[1]);
-            set(
-                o,
-                Var::OnGround,
-                f64::from(u8::from(loads.iter().any(|l| *l > 0.0))),
-            );
-            set(o, Var::LoadNose, loads[0]);
-            set(o, Var::LoadLeft, loads[1]);
-            set(o, Var::LoadRight, loads[2]);
+            set_gear_outputs(o, &loads);
             set(o, Var::EnergyRate, energy_rate);
         }
         dx
+    }
+
+    /// The ground reactions of an evaluation from its [`StatePart`] (seed 000's ground
+    /// contact, [`super::ground`]): force and moment in body axes and the normal loads
+    /// of the nose, left and right struts; each strut's stroke rate is written into
+    /// `dx` (a strut off the ground extends on its damper).
+    #[inline(always)]
+    fn gear_reactions(
+        &self,
+        sp: &StatePart,
+        x: &StateVec,
+        u: &Controls,
+        dx: &mut StateVec,
+    ) -> (Vector3<f64>, Vector3<f64>, [f64; 3]) {
+        let ac = &self.aircraft;
+        let ground = &self.env.ground;
+        let (pos, vel_b, omega, r_nb, r_bn) = (sp.pos, sp.vel_b, sp.omega, &sp.r_nb, &sp.r_bn);
+        let mut f_gear = Vector3::zeros();
+        let mut m_gear = Vector3::zeros();
+        let mut loads = [0.0; 3];
+        let gear_down = u.gear > GEAR_DOWN_LOCKED;
+        // a strut off the ground extends on its damper (the contact loop overrides this)
+        for (k, strut) in ac.gear.iter().enumerate().take(MAX_STRUTS) {
+            let stroke = x[ix::STROKE + k];
+            if stroke != 0.0 {
+                dx[ix::STROKE + k] = ground::free_stroke_rate_m_s(strut, stroke);
+            }
+        }
+        if sp.height_agl < 20.0 {
+            let body_x = r_nb.column(0).into_owned();
+            let body_y = r_nb.column(1).into_owned();
+            let vel_ned = r_nb * vel_b;
+            let inputs = GearInputs {
+                brake_left: u.brake_left,
+                brake_right: u.brake_right,
+                steering_rad: u.steering,
+                mu: u.runway_mu.unwrap_or(ground.runway.mu),
+            };
+            for (k, strut) in ac.gear.iter().enumerate().take(MAX_STRUTS) {
+                if strut.retractable && !gear_down {
+                    continue;
+                }
+                let r = self.gear_body[k];
+                let contact = pos + r_nb * r;
+                let contact_vel = vel_ned + r_nb * omega.cross(&r);
+                let sf = ground::strut_force(
+                    strut,
+                    ground,
+                    &contact,
+                    &contact_vel,
+                    &body_x,
+                    &body_y,
+                    &inputs,
+                    x[ix::STROKE + k],
+                );
+                dx[ix::STROKE + k] = sf.stroke_rate_m_s;
+                if sf.normal_load_n > 0.0 {
+                    let fb = r_bn * sf.force_ned;
+                    f_gear += fb;
+                    m_gear += r.cross(&fb);
+                    if k < 3 {
+                        loads[k] = sf.normal_load_n;
+                    }
+                }
+            }
+        }
+        (f_gear, m_gear, loads)
+    }
+
+    /// The gear loads of an evaluation without the rest of it (no aerodynamics,
+    /// propulsion or accelerations): the nose, left and right struts' normal loads, N,
+    /// the same numbers [`Model::derivatives_with`] finds at this point.
+    pub fn gear_loads(&self, sp: &StatePart, x: &StateVec, u: &Controls) -> [f64; 3] {
+        let mut dx = StateVec::zeros();
+        self.gear_reactions(sp, x, u, &mut dx).2
     }
 
     /// The variables of [`Model::derivatives`]'s `out` that the forces do not enter

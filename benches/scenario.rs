@@ -1,9 +1,10 @@
 //! Cost of the scenario machinery (events, processes, the silicon pilot) on top of
 //! the bare dynamics (the scenario issue's speed target: at most 25 % more per
 //! simulated second), measured on the same flight: S1 (8 events, 15 processes, 5
-//! piloting tasks, 7,569 steps of 100 Hz to its stop event) once through
-//! `simulate::run`, and once as a bare RK4 loop that replays, step by step, the
-//! control positions the scenario run commanded (captured beforehand), so that both
+//! piloting tasks, 7,555 steps of 100 Hz to its stop event) once through
+//! `simulate::run`, and once as a bare loop (Heun, the default integrator S1 flies)
+//! that replays, step by step, the control positions the scenario run commanded
+//! (captured beforehand), so that both
 //! fly the same takeoff and climb over the same ground contact and airborne phases.
 //! Both iterations build the model and the initial state (trim); the scenario run
 //! also records its 10 Hz flight and summary, which counts against it here.

@@ -340,42 +340,11 @@ fn strut_loads_sum_to_the_weight_at_rest() {
     );
 }
 
-/// RK4: the global error of a smooth flight shrinks with order ≈ 4 when the step is halved.
-/// "Smooth": a symmetric pitch disturbance at 120 kt / 3000 ft, where airspeed, altitude and
-/// angle of attack stay inside one segment of every table (a breakpoint crossing is a kink
-/// in the derivatives and lowers the observed order).
-#[test]
-fn rk4_error_shrinks_with_order_four() {
-    let model = model_at_weight_lb(10429.0);
-    let t = trim_airborne(&model, &level(120.0, 3000.0, 0.0, false)).unwrap();
-    let mut x0 = t.state;
-    x0[11] += 0.02;
-    let fly = |dt: f64| {
-        let mut sim = Simulation::new(&model, x0, t.controls, dt).with_integrator(Integrator::Rk4);
-        let n = (8.0 / dt).round() as usize;
-        for _ in 0..n {
-            sim.step(&t.controls).unwrap();
-        }
-        sim.state
-    };
-    let reference = fly(0.000625);
-    let errs: Vec<f64> = [0.02, 0.01, 0.005]
-        .iter()
-        .map(|dt| (fly(*dt) - reference).fixed_rows::<13>(0).norm())
-        .collect();
-    for w in errs.windows(2) {
-        let order = (w[0] / w[1]).log2();
-        assert!(
-            (3.5..4.5).contains(&order),
-            "observed order {order} from errors {errs:?}"
-        );
-    }
-}
-
-/// Heun's method (the explicit trapezoidal rule) converges with order two on the
-/// same pitch-rate disturbance, to the same reference (RK4 at 1.6 kHz).
-#[test]
-fn heun_error_shrinks_with_order_two() {
+/// A symmetric pitch disturbance at 120 kt / 3000 ft flown 8 s with `integrator`:
+/// the state error at dt = 0.02, 0.01 and 0.005 s against RK4 at 1.6 kHz. "Smooth":
+/// airspeed, altitude and angle of attack stay inside one segment of every table (a
+/// breakpoint crossing is a kink in the derivatives and lowers the observed order).
+fn pitch_disturbance_errors(integrator: Integrator) -> [StateVec; 3] {
     let model = model_at_weight_lb(10429.0);
     let t = trim_airborne(&model, &level(120.0, 3000.0, 0.0, false)).unwrap();
     let mut x0 = t.state;
@@ -389,26 +358,41 @@ fn heun_error_shrinks_with_order_two() {
         sim.state
     };
     let reference = fly(0.000625, Integrator::Rk4);
-    let errs: Vec<f64> = [0.02, 0.01, 0.005]
+    [0.02, 0.01, 0.005].map(|dt| fly(dt, integrator) - reference)
+}
+
+/// The observed order log2(e(dt) / e(dt/2)) of each halving, on the first 13 states.
+fn observed_orders(errors: &[StateVec; 3]) -> Vec<f64> {
+    let norms: Vec<f64> = errors
         .iter()
-        .map(|dt| {
-            (fly(*dt, Integrator::Heun) - reference)
-                .fixed_rows::<13>(0)
-                .norm()
-        })
+        .map(|e| e.fixed_rows::<13>(0).norm())
         .collect();
-    for w in errs.windows(2) {
-        let order = (w[0] / w[1]).log2();
-        assert!(
-            (1.7..2.3).contains(&order),
-            "observed order {order} from errors {errs:?}"
-        );
-    }
-    // at 100 Hz the 8 s disturbance ends within 1 mm and 1 mm/s of the reference
-    let at_100_hz = fly(0.01, Integrator::Heun) - reference;
+    norms.windows(2).map(|w| (w[0] / w[1]).log2()).collect()
+}
+
+/// RK4: the global error of a smooth flight shrinks with order ≈ 4 when the step is halved.
+#[test]
+fn rk4_error_shrinks_with_order_four() {
+    let orders = observed_orders(&pitch_disturbance_errors(Integrator::Rk4));
+    assert!(
+        orders.iter().all(|o| (3.5..4.5).contains(o)),
+        "observed orders {orders:?}"
+    );
+}
+
+/// Heun's method (the explicit trapezoidal rule) converges with order two on the
+/// same disturbance, to the same reference; at 100 Hz it ends within 1 mm and 1 mm/s.
+#[test]
+fn heun_error_shrinks_with_order_two() {
+    let errors = pitch_disturbance_errors(Integrator::Heun);
+    let orders = observed_orders(&errors);
+    assert!(
+        orders.iter().all(|o| (1.7..2.3).contains(o)),
+        "observed orders {orders:?}"
+    );
     let (pos, vel) = (
-        at_100_hz.fixed_rows::<3>(0).norm(),
-        at_100_hz.fixed_rows::<3>(3).norm(),
+        errors[1].fixed_rows::<3>(0).norm(),
+        errors[1].fixed_rows::<3>(3).norm(),
     );
     assert!(
         pos < 1e-3 && vel < 1e-3,

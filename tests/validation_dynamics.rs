@@ -525,8 +525,9 @@ fn strut_drop_matches_the_exact_linear_solution() {
 }
 
 /// The stroke is a stiff state: its shortest time constant, (c_s + c_t)/(k_s + k_t) with the
-/// tyre loaded, must leave RK4 (stable on a decay for dt < 2.785 τ) a wide margin at the
-/// default step and inside the stability limit at the largest step a case may set (0.05 s).
+/// tyre loaded, must leave the integrators (stable on a decay for dt < 2 τ with Heun,
+/// dt < 2.785 τ with RK4) a wide margin at the default step and stay inside the
+/// stricter limit, Heun's, at the largest step a case may set (0.05 s).
 #[test]
 fn stroke_time_constants_suit_the_integration_step() {
     let ac = commuter();
@@ -539,7 +540,7 @@ fn stroke_time_constants_suit_the_integration_step() {
             DEFAULT_DT_S / tau
         );
         assert!(DEFAULT_DT_S / tau < 0.5, "{}: τ = {tau} s", strut.name);
-        assert!(0.05 / tau < 2.785, "{}: τ = {tau} s", strut.name);
+        assert!(0.05 / tau < 2.0, "{}: τ = {tau} s", strut.name);
     }
 }
 

@@ -23,8 +23,8 @@
 //! δ = F·(1/k_s + 1/k_t) ([`static_stroke_m`]).
 //!
 //! The stroke's time constant, (c_s + c_t)/(k_s + k_t) in contact and c_s/k_s
-//! free, must stay well above the integration step (RK4 is stable on a decay
-//! for dt below 2.785 time constants): [`stroke_time_constant_s`].
+//! free, must stay well above the integration step (Heun's method is stable on
+//! a decay for dt below 2 time constants, RK4 below 2.785): [`stroke_time_constant_s`].
 //! No preload, stroke limit or orifice (quadratic) damping: the sourced strut
 //! data ([J] in the aircraft file) are linear.
 //!

@@ -57,14 +57,6 @@ pub enum Integrator {
 }
 
 impl Integrator {
-    /// Model evaluations a step.
-    pub fn stages(self) -> usize {
-        match self {
-            Integrator::Rk4 => 4,
-            Integrator::Heun => 2,
-        }
-    }
-
     /// The name in case files.
     pub fn name(self) -> &'static str {
         match self {

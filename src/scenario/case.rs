@@ -285,8 +285,8 @@ pub struct OutputDef {
     pub rate_hz: f64,
     #[serde(default = "default_dt")]
     pub dt_s: f64,
-    /// Integration method: "rk4" (default) or "heun" (half the model evaluations,
-    /// second order; see [`crate::dynamics::integrator`]).
+    /// Integration method: "heun" (the default: second order, two model evaluations
+    /// a step) or "rk4" (fourth order, four); see [`crate::dynamics::integrator`].
     #[serde(default)]
     pub integrator: crate::dynamics::Integrator,
     /// Variables to write (vocabulary names); default: a standard set.

@@ -142,7 +142,7 @@ fn move_toward(current: f64, target: f64, limit: &ControlLimit, dt: f64) -> f64 
 
 /// Applies the actuators' rate and position limits to a command: `current`
 /// becomes the command with each rate-limited control moved toward it from where
-/// it stood (written in place: no copy of the whole [`Controls`] returned).
+/// it stood (written in place; the positions it stood at are read from a copy).
 pub fn actuate(current: &mut Controls, command: &Controls, limits: &ControlLimits, dt: f64) {
     let was = *current;
     *current = *command;

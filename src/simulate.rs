@@ -327,157 +327,383 @@ pub fn run_until(
     mut end: impl FnMut(&Outputs) -> bool,
 ) -> Result<(Flight, RunSummary, RunLog), SimError> {
     let model = model_of(case);
-    let (x0, u0, initial) = initial_state(case, &model)?;
-    let started = Instant::now();
-    let mut sim = Simulation::new(&model, x0, u0, case.dt_s).with_integrator(case.integrator);
-    let schedule = case.schedule.resolve(&u0);
-    let mut executor = Executor::new(&case.scenario, case.dt_s);
-    let every = ((1.0 / (case.output_rate_hz * case.dt_s)).round() as u64).max(1);
-    let n_steps = (case.duration_s / case.dt_s).round() as u64;
-    let mut flight = Flight {
-        vars: case.outputs.clone(),
-        rows: Vec::with_capacity((n_steps / every + 1) as usize),
-    };
-    let record = |o: &Outputs, flight: &mut Flight| {
-        flight
-            .rows
-            .push(flight.vars.iter().map(|v| o[*v as usize]).collect());
-    };
-    if matches!(case.initial, InitialCondition::State { .. }) {
-        // a given state: the controls stand where the scenario commands them at
-        // t = 0 (e.g. a reconstruction's recorded controls), engines spooled to them
-        let mut probe = executor.clone();
-        let mut first = schedule.command(0.0, &u0);
-        probe.command(
-            0.0,
-            &mut sim.outputs(),
-            &sim.state,
-            &mut first,
-            &sim.controls,
-            &model,
+    let mut run = FlightRun::start(case, &model, end_reads, &mut |_| false)?;
+    run.advance(u64::MAX, &mut end, &mut |_| false);
+    Ok(run.finish(case))
+}
+
+/// Why [`FlightRun::advance`] returned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Advance {
+    /// The run has ended: its stop event, its duration, a divergence, or `end`.
+    Ended,
+    /// The steps asked for were taken; the run goes on.
+    Paused,
+    /// `watch` returned true after the executor's command of step `step`. That
+    /// step was not taken, and the run is spent: it is not to be advanced again
+    /// (a copy made before the step is).
+    Watched { step: u64 },
+}
+
+/// A flight in progress: the simulation, the scenario executor, the flight
+/// recorded so far, and the loop's own state, so that a run can be paused,
+/// copied, and continued under another scenario of the same structure
+/// ([`FlightRun::with_scenario`]: how a situational tree shares the prefix its
+/// branches fly alike, `crate::tree::grow`).
+///
+/// The order of work in one step: the schedule's command, the failures due, the
+/// executor's command (events, processes, pilot), the integration step, virtual
+/// freezing, and at each output sample the recording and the `end` check.
+#[derive(Clone)]
+pub struct FlightRun<'m, 's> {
+    model: &'m Model,
+    sim: Simulation<'m>,
+    executor: Executor<'s>,
+    schedule: crate::scenario::schedule::ResolvedSchedule,
+    failures: Vec<(usize, f64)>,
+    u0: Controls,
+    initial: InitialSummary,
+    flight: Flight,
+    /// Samples recorded before a checkpoint that it does not hold.
+    samples_missing: usize,
+    /// The command issued last and the one being made, in turn (written in place).
+    commands: [Controls; 2],
+    last: usize,
+    /// What `values` holds exactly: the recorded variables (and what `end` reads)
+    /// at a recorded sample, and what the executor asked for.
+    computed: VarSet,
+    values: Outputs,
+    sample_vars: VarSet,
+    geodetic: bool,
+    /// Integration steps between output samples.
+    every: u64,
+    n_steps: u64,
+    /// Steps taken.
+    step: u64,
+    diverged: Option<crate::dynamics::Divergence>,
+    ended: bool,
+    started: Instant,
+}
+
+impl<'m, 's> FlightRun<'m, 's> {
+    /// Solves the initial condition of `case` (flown by `model`, [`model_of`]) and
+    /// records the first sample. `end_reads`: the variables an `end` check passed
+    /// to [`FlightRun::advance`] reads. With a given initial state the executor's
+    /// command at t = 0 sets the controls; `watch` sees its executor afterwards
+    /// (what it returns is for the caller to keep).
+    pub fn start(
+        case: &'s Case,
+        model: &'m Model,
+        end_reads: VarSet,
+        watch: &mut impl FnMut(&Executor<'_>) -> bool,
+    ) -> Result<FlightRun<'m, 's>, SimError> {
+        let (x0, u0, initial) = initial_state(case, model)?;
+        let started = Instant::now();
+        let mut sim = Simulation::new(model, x0, u0, case.dt_s).with_integrator(case.integrator);
+        let schedule = case.schedule.resolve(&u0);
+        let executor = Executor::new(&case.scenario, case.dt_s);
+        let every = ((1.0 / (case.output_rate_hz * case.dt_s)).round() as u64).max(1);
+        let n_steps = (case.duration_s / case.dt_s).round() as u64;
+        let mut flight = Flight {
+            vars: case.outputs.clone(),
+            rows: Vec::with_capacity((n_steps / every + 1) as usize),
+        };
+        if matches!(case.initial, InitialCondition::State { .. }) {
+            // a given state: the controls stand where the scenario commands them at
+            // t = 0 (e.g. a reconstruction's recorded controls), engines spooled to them
+            let mut probe = executor.clone();
+            let mut first = schedule.command(0.0, &u0);
+            probe.command(
+                0.0,
+                &mut sim.outputs(),
+                &sim.state,
+                &mut first,
+                &sim.controls,
+                model,
+            );
+            watch(&probe);
+            let spool = crate::dynamics::model::steady_spool(&first, model.n_engines());
+            for (k, s) in spool.iter().enumerate() {
+                sim.state[crate::dynamics::model::ix::SPOOL + k] = *s;
+            }
+            sim = Simulation::new(model, sim.state, first, case.dt_s)
+                .with_integrator(case.integrator);
+        }
+        let values = sim.outputs();
+        record(&values, &mut flight);
+        let sample_vars = observation_of(
+            flight
+                .vars
+                .iter()
+                .copied()
+                .collect::<VarSet>()
+                .union(end_reads),
         );
-        let spool = crate::dynamics::model::steady_spool(&first, model.n_engines());
-        for (k, s) in spool.iter().enumerate() {
-            sim.state[crate::dynamics::model::ix::SPOOL + k] = *s;
-        }
-        sim = Simulation::new(&model, sim.state, first, case.dt_s).with_integrator(case.integrator);
+        let geodetic = sample_vars.intersects(VarSet::of(&[Var::Latitude, Var::Longitude]));
+        let commands = [sim.controls; 2];
+        Ok(FlightRun {
+            model,
+            sim,
+            executor,
+            schedule,
+            failures: case.failures.clone(),
+            u0,
+            initial,
+            flight,
+            samples_missing: 0,
+            commands,
+            last: 0,
+            computed: VarSet::ALL,
+            values,
+            sample_vars,
+            geodetic,
+            every,
+            n_steps,
+            step: 0,
+            diverged: None,
+            ended: false,
+            started,
+        })
     }
-    let mut o = sim.outputs();
-    // what `o` holds exactly: the recorded variables (and what `end` reads) at a
-    // recorded sample, and what the executor asked for
-    let mut computed = VarSet::ALL;
-    record(&o, &mut flight);
-    let sample_vars = observation_of(
-        flight
-            .vars
-            .iter()
-            .copied()
-            .collect::<VarSet>()
-            .union(end_reads),
-    );
-    let geodetic = sample_vars.intersects(VarSet::of(&[Var::Latitude, Var::Longitude]));
-    // the command issued last and the one being made, in turn (written in place)
-    let mut commands = [sim.controls; 2];
-    let mut last = 0;
-    let mut diverged = None;
-    for step in 1..=n_steps {
-        let t = sim.time_s;
-        let (first, second) = commands.split_at_mut(1);
-        let (previous, command) = if last == 0 {
-            (&first[0], &mut second[0])
-        } else {
-            (&second[0], &mut first[0])
-        };
-        last = 1 - last;
-        *command = u0;
-        schedule.set_controls(t, command);
-        for (engine, at) in &case.failures {
-            if t >= *at {
-                command.engine_running[*engine] = false;
-            }
+
+    /// This run, continued under `scenario`: the same state, and the executor's run
+    /// state (events, processes, pilot) carried over. `scenario` must be the
+    /// run's own with other attribute values only (a tree branch's factor values:
+    /// the same events and processes, in the same order).
+    pub fn with_scenario<'t>(
+        &self,
+        scenario: &'t crate::scenario::graph::Scenario,
+    ) -> FlightRun<'m, 't> {
+        FlightRun {
+            model: self.model,
+            sim: self.sim.clone(),
+            executor: self.executor.with_scenario(scenario),
+            schedule: self.schedule.clone(),
+            failures: self.failures.clone(),
+            u0: self.u0,
+            initial: self.initial.clone(),
+            flight: self.flight.clone(),
+            samples_missing: self.samples_missing,
+            commands: self.commands,
+            last: self.last,
+            computed: self.computed,
+            values: self.values,
+            sample_vars: self.sample_vars,
+            geodetic: self.geodetic,
+            every: self.every,
+            n_steps: self.n_steps,
+            step: self.step,
+            diverged: self.diverged.clone(),
+            ended: self.ended,
+            started: Instant::now(),
         }
-        let state = sim.state;
-        let mut observation = StepObservation {
-            sim: &mut sim,
-            values: &mut o,
-            computed: &mut computed,
-        };
-        executor.command(t, &mut observation, &state, command, previous, &model);
-        if executor.stopped().is_some() {
-            if step > 1 && (step - 1) % every != 0 {
-                record(&sim.outputs(), &mut flight);
-            }
-            break;
+    }
+
+    /// A copy without the samples recorded so far: a checkpoint, cheap to make
+    /// often. Before it is advanced, [`FlightRun::restore_samples`] gives it back
+    /// its samples from the run it was copied from.
+    pub fn checkpoint(&self) -> FlightRun<'m, 's> {
+        FlightRun {
+            model: self.model,
+            sim: self.sim.clone(),
+            executor: self.executor.clone(),
+            schedule: self.schedule.clone(),
+            failures: self.failures.clone(),
+            u0: self.u0,
+            initial: self.initial.clone(),
+            flight: Flight {
+                vars: self.flight.vars.clone(),
+                rows: Vec::new(),
+            },
+            samples_missing: self.flight.rows.len(),
+            commands: self.commands,
+            last: self.last,
+            computed: self.computed,
+            values: self.values,
+            sample_vars: self.sample_vars,
+            geodetic: self.geodetic,
+            every: self.every,
+            n_steps: self.n_steps,
+            step: self.step,
+            diverged: self.diverged.clone(),
+            ended: self.ended,
+            started: self.started,
         }
-        if let Err(e) = sim.step(command) {
-            o = sim.outputs();
-            record(&o, &mut flight);
-            diverged = Some(e);
-            break;
-        }
-        executor.freeze_states(&mut sim);
-        // (what is not computed is stale: the executor reads only what it asks for)
-        if step % every == 0 {
-            sim.observe_into_and_keep(sample_vars, &mut o);
-            if geodetic {
-                model.add_geodetic(&sim.state, &mut o);
+    }
+
+    /// Gives a checkpoint of `later` back the samples it was made without
+    /// (`later` is the run it was copied from, advanced since, and spent).
+    pub fn restore_samples(&mut self, later: FlightRun<'_, '_>) {
+        let mut rows = later.flight.rows;
+        rows.truncate(self.samples_missing);
+        self.flight.rows = rows;
+        self.samples_missing = 0;
+    }
+
+    /// Steps taken so far.
+    pub fn steps(&self) -> u64 {
+        self.step
+    }
+
+    /// The simulated time, s.
+    pub fn time_s(&self) -> f64 {
+        self.sim.time_s
+    }
+
+    /// Whether the run has ended.
+    pub fn has_ended(&self) -> bool {
+        self.ended
+    }
+
+    /// The scenario executor (its run state: which events have been recognised,
+    /// which processes have started).
+    pub fn executor(&self) -> &Executor<'s> {
+        &self.executor
+    }
+
+    /// Takes up to `steps` more integration steps (`u64::MAX`: to the end).
+    /// `end` is checked at each output sample (see [`run_until`]); `watch` sees the
+    /// executor after each of its commands and, by returning true, stops the run
+    /// before that step is taken ([`Advance::Watched`]).
+    pub fn advance(
+        &mut self,
+        steps: u64,
+        end: &mut impl FnMut(&Outputs) -> bool,
+        watch: &mut impl FnMut(&Executor<'s>) -> bool,
+    ) -> Advance {
+        let until = self.step.saturating_add(steps).min(self.n_steps);
+        let model = self.model;
+        while !self.ended && self.step < until {
+            let step = self.step + 1;
+            let t = self.sim.time_s;
+            let (first, second) = self.commands.split_at_mut(1);
+            let (previous, command) = if self.last == 0 {
+                (&first[0], &mut second[0])
+            } else {
+                (&second[0], &mut first[0])
+            };
+            self.last = 1 - self.last;
+            *command = self.u0;
+            self.schedule.set_controls(t, command);
+            for (engine, at) in &self.failures {
+                if t >= *at {
+                    command.engine_running[*engine] = false;
+                }
             }
-            computed = sample_vars;
-            record(&o, &mut flight);
-            if end(&o) {
+            let state = self.sim.state;
+            let mut observation = StepObservation {
+                sim: &mut self.sim,
+                values: &mut self.values,
+                computed: &mut self.computed,
+            };
+            self.executor
+                .command(t, &mut observation, &state, command, previous, model);
+            if watch(&self.executor) {
+                self.ended = true;
+                return Advance::Watched { step };
+            }
+            if self.executor.stopped().is_some() {
+                if step > 1 && (step - 1) % self.every != 0 {
+                    record(&self.sim.outputs(), &mut self.flight);
+                }
+                self.ended = true;
                 break;
             }
+            if let Err(e) = self.sim.step(command) {
+                self.values = self.sim.outputs();
+                record(&self.values, &mut self.flight);
+                self.diverged = Some(e);
+                self.ended = true;
+                break;
+            }
+            self.step = step;
+            self.executor.freeze_states(&mut self.sim);
+            // (what is not computed is stale: the executor reads only what it asks for)
+            if step % self.every == 0 {
+                self.sim
+                    .observe_into_and_keep(self.sample_vars, &mut self.values);
+                if self.geodetic {
+                    model.add_geodetic(&self.sim.state, &mut self.values);
+                }
+                self.computed = self.sample_vars;
+                record(&self.values, &mut self.flight);
+                if end(&self.values) {
+                    self.ended = true;
+                    break;
+                }
+            } else {
+                // between samples, what the executor asks for
+                self.computed = VarSet::EMPTY;
+            }
+        }
+        if self.step >= self.n_steps {
+            self.ended = true;
+        }
+        if self.ended {
+            Advance::Ended
         } else {
-            // between samples, what the executor asks for
-            computed = VarSet::EMPTY;
+            Advance::Paused
         }
     }
-    let wall = started.elapsed().as_secs_f64();
-    let simulated = sim.time_s;
-    let status = executor.ending(simulated, diverged.as_ref());
-    let variables = flight
-        .vars
-        .iter()
-        .enumerate()
-        .map(|(j, v)| {
-            // the unit looked up once per variable, not once per sample (a string search)
-            let unit = v.unit();
-            let col = flight.rows.iter().map(|r| unit.from_si(r[j]));
-            let (min, max) = col.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-                (a.min(x), b.max(x))
-            });
-            let last = flight.rows.last().map_or(f64::NAN, |r| unit.from_si(r[j]));
-            VarRange {
-                name: v.name(),
-                unit: v.spec().unit,
-                min,
-                max,
-                last,
-            }
-        })
-        .collect();
-    let summary = RunSummary {
-        tool: format!("recon {}", env!("CARGO_PKG_VERSION")),
-        case: case.name.clone(),
-        aircraft: case.aircraft.name.clone(),
-        mass_kg: model.mass.mass_kg,
-        cg_x_m: model.mass.cg_m.x,
-        status,
-        simulated_s: simulated,
-        steps: sim.steps(),
-        dt_s: case.dt_s,
-        integrator: case.integrator,
-        wall_time_s: wall,
-        real_time_factor: if wall > 0.0 {
-            simulated / wall
-        } else {
-            f64::INFINITY
-        },
-        initial,
-        event_times: executor.event_times(),
-        variables,
-    };
-    Ok((flight, summary, executor.log))
+
+    /// The flight, its summary and the scenario log (`case`: the run's own, for
+    /// the summary's names).
+    pub fn finish(self, case: &Case) -> (Flight, RunSummary, RunLog) {
+        let wall = self.started.elapsed().as_secs_f64();
+        let simulated = self.sim.time_s;
+        let status = self.executor.ending(simulated, self.diverged.as_ref());
+        let flight = self.flight;
+        let variables = flight
+            .vars
+            .iter()
+            .enumerate()
+            .map(|(j, v)| {
+                // the unit looked up once per variable, not once per sample (a string search)
+                let unit = v.unit();
+                let col = flight.rows.iter().map(|r| unit.from_si(r[j]));
+                let (min, max) = col.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                    (a.min(x), b.max(x))
+                });
+                let last = flight.rows.last().map_or(f64::NAN, |r| unit.from_si(r[j]));
+                VarRange {
+                    name: v.name(),
+                    unit: v.spec().unit,
+                    min,
+                    max,
+                    last,
+                }
+            })
+            .collect();
+        let summary = RunSummary {
+            tool: format!("recon {}", env!("CARGO_PKG_VERSION")),
+            case: case.name.clone(),
+            aircraft: case.aircraft.name.clone(),
+            mass_kg: self.model.mass.mass_kg,
+            cg_x_m: self.model.mass.cg_m.x,
+            status,
+            simulated_s: simulated,
+            steps: self.sim.steps(),
+            dt_s: case.dt_s,
+            integrator: case.integrator,
+            wall_time_s: wall,
+            real_time_factor: if wall > 0.0 {
+                simulated / wall
+            } else {
+                f64::INFINITY
+            },
+            initial: self.initial,
+            event_times: self.executor.event_times(),
+            variables,
+        };
+        (flight, summary, self.executor.log)
+    }
+}
+
+/// Appends the recorded variables of `o` to `flight`.
+fn record(o: &Outputs, flight: &mut Flight) {
+    flight
+        .rows
+        .push(flight.vars.iter().map(|v| o[*v as usize]).collect());
 }
 
 /// Writes `flight.csv`, `events.csv`, `processes.csv` and `summary.json` into `dir`.

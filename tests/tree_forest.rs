@@ -620,3 +620,84 @@ fn heun_branches_grade_as_rk4_branches() {
         "{impacts} impacts: the sub-grid lost its hard cases"
     );
 }
+
+/// Branches of `plan` whose values are among the first two of each of its first
+/// four factors and the first of the others: a sub-grid in which branches share
+/// prefixes at every factor's first read.
+fn sub_grid(run: &TreeRun) -> Vec<recon::tree::Branch> {
+    let firsts: Vec<Vec<f64>> = run
+        .plan
+        .factors
+        .iter()
+        .enumerate()
+        .map(|(k, f)| {
+            let n = if k < 4 { 2 } else { 1 };
+            f.sweep.values_si.iter().take(n).copied().collect()
+        })
+        .collect();
+    run.plan
+        .branches()
+        .into_iter()
+        .filter(|b| {
+            b.values_si
+                .iter()
+                .zip(&firsts)
+                .all(|(v, fs)| fs.contains(v))
+        })
+        .collect()
+}
+
+/// Checked against: each branch flown alone from the start
+/// ([`TreeRun::run_branch`]). A tree flies the prefixes its branches share once
+/// (`recon::tree::share`); over a sub-grid of each of the nine seed trees (every
+/// kind of factor: observer goals, failures, W intensity, Y µ, process delays,
+/// procedure goals and rates, an event threshold) every stored value must be
+/// the same, bit for bit, and the shared run must take fewer steps.
+#[test]
+fn shared_prefixes_give_every_branch_its_own_flight() {
+    let forest = Forest::load(&seed_dir().join("forest.toml")).unwrap();
+    let config = CategoryConfig::load(forest.categories_path.as_ref().unwrap()).unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    for plan in &forest.trees {
+        let case = Case::load(&plan.case_path).unwrap();
+        let path = plan
+            .constraints_path
+            .as_ref()
+            .unwrap_or(&forest.constraints_path);
+        let constraints = load_constraints(path).unwrap();
+        let mut run = TreeRun::new(plan, &case, &constraints, &config).unwrap();
+        // long enough to pass every first read of the trees' factors
+        run.baseline.duration_s = run.baseline.duration_s.min(70.0);
+        let branches = sub_grid(&run);
+        assert!(branches.len() >= 2, "tree {}", plan.id);
+        let mut shared = Vec::new();
+        let grown = grow(&run, &branches, &pool, false, None, |r| {
+            shared.push(r);
+            Ok::<(), ()>(())
+        })
+        .unwrap();
+        shared.sort_by_key(|r| r.branch);
+        let mut grader = run.grader();
+        let alone: Vec<BranchRecord> = branches
+            .iter()
+            .map(|b| run.run_branch(b, &mut grader, false))
+            .collect();
+        assert_eq!(results(&shared), results(&alone), "tree {}", plan.id);
+        let alone_steps: f64 = alone.iter().map(|r| r.simulated_s / 0.01).sum();
+        assert!(
+            (grown.steps as f64) < alone_steps,
+            "tree {}: {} steps shared, {alone_steps:.0} alone",
+            plan.id,
+            grown.steps
+        );
+        println!(
+            "tree {}: {} branches, {} steps shared, {alone_steps:.0} alone",
+            plan.id,
+            branches.len(),
+            grown.steps
+        );
+    }
+}

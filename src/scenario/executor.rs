@@ -255,6 +255,57 @@ impl<'s> Executor<'s> {
         }
     }
 
+    /// This executor's run state under `scenario`, which must be its own with
+    /// other attribute values only (the same events and processes in the same
+    /// order, as a tree branch's factor values make it): the run goes on from
+    /// where it is with the new values.
+    pub fn with_scenario<'t>(&self, scenario: &'t Scenario) -> Executor<'t> {
+        debug_assert_eq!(scenario.events.len(), self.scenario.events.len());
+        debug_assert_eq!(scenario.processes.len(), self.scenario.processes.len());
+        Executor {
+            scenario,
+            events: self.events.clone(),
+            procs: self.procs.clone(),
+            log: self.log.clone(),
+            half_step_s: self.half_step_s,
+            stop: self.stop.clone(),
+            dirty: self.dirty,
+            taken_over: self.taken_over.clone(),
+            lists_stale: self.lists_stale,
+            active_others: self.active_others.clone(),
+            active_observers: self.active_observers.clone(),
+            active_task_controls: self.active_task_controls.clone(),
+            next_observation_s: self.next_observation_s,
+            pending_opens: self.pending_opens,
+            live_events: self.live_events.clone(),
+            due_observers: self.due_observers.clone(),
+            feeds: self.feeds.clone(),
+            observer_procs: self.observer_procs.clone(),
+            task_procs: self.task_procs.clone(),
+            state_freeze_procs: self.state_freeze_procs.clone(),
+            other_procs: self.other_procs.clone(),
+            event_reads: self.event_reads.clone(),
+        }
+    }
+
+    /// Whether process `k`'s source event has been recognised. Before, nothing
+    /// reads the process's attributes (delay, goal, rates, intensity, µ, observer
+    /// goals): its delay is read at that recognition, the rest once it is open.
+    pub fn process_started(&self, k: usize) -> bool {
+        self.procs
+            .get(k)
+            .is_some_and(|p| p.open_at.is_some() || p.state.is_some())
+    }
+
+    /// Whether event `i` is looked for: its if-event has been recognised, or it has
+    /// none. Before, nothing reads its criterion's thresholds or its delay.
+    pub fn event_looked_for(&self, i: usize) -> bool {
+        self.scenario
+            .events
+            .get(i)
+            .is_some_and(|e| e.if_event.is_none_or(|j| self.events[j].happened()))
+    }
+
     /// Recognition times of each event (first recognition), by id.
     pub fn event_times(&self) -> Vec<(String, Option<f64>)> {
         self.scenario

@@ -76,6 +76,9 @@ pub struct ForestSummary {
     pub flown: usize,
     pub wall_s: f64,
     pub simulated_s: f64,
+    /// The flight time integrated to fly them: a prefix that branches fly alike
+    /// is flown once for all of them (`recon::tree::share`).
+    pub integrated_s: f64,
     pub real_time_factor: f64,
 }
 
@@ -188,6 +191,7 @@ pub fn run_tree(args: &TreeArgs) -> anyhow::Result<u8> {
     let mut skipped = Vec::new();
     let mut flown = 0usize;
     let mut simulated_s = 0.0;
+    let mut integrated_s = 0.0;
     let mut budget = args.limit;
     for plan in selected {
         if !plan.case_path.exists() {
@@ -258,7 +262,7 @@ pub fn run_tree(args: &TreeArgs) -> anyhow::Result<u8> {
                 plan.branch_count()
             ));
         }
-        grow(&run, &todo, &pool, args.flights, Some(n), |record| {
+        let grown = grow(&run, &todo, &pool, args.flights, Some(n), |record| {
             simulated_s += record.simulated_s;
             flown += 1;
             playback.add_branch(&record)?;
@@ -266,6 +270,7 @@ pub fn run_tree(args: &TreeArgs) -> anyhow::Result<u8> {
             bar.inc(1);
             Ok::<(), anyhow::Error>(())
         })?;
+        integrated_s += grown.steps as f64 * run.baseline.dt_s;
         bar.finish_and_clear();
         if let Some(b) = budget.as_mut() {
             *b -= n;
@@ -283,6 +288,7 @@ pub fn run_tree(args: &TreeArgs) -> anyhow::Result<u8> {
         flown,
         wall_s,
         simulated_s,
+        integrated_s,
         real_time_factor: if wall_s > 0.0 {
             simulated_s / wall_s
         } else {
@@ -300,9 +306,10 @@ pub fn run_tree(args: &TreeArgs) -> anyhow::Result<u8> {
         text.push_str(&format!("skipped: {why}\n"));
     }
     text.push_str(&format!(
-        "flown {} branches, {:.2} h of flight in {:.1} s wall ({:.0}x real time)\n",
+        "flown {} branches, {:.2} h of flight ({:.2} h integrated: shared prefixes flown once) in {:.1} s wall ({:.0}x real time)\n",
         summary.flown,
         summary.simulated_s / 3600.0,
+        summary.integrated_s / 3600.0,
         summary.wall_s,
         summary.real_time_factor
     ));

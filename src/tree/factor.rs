@@ -353,6 +353,52 @@ impl Target {
     }
 }
 
+/// When a run first reads a factor's attribute: before that moment all values of
+/// the factor fly alike, bit for bit, which is what lets a tree fly the prefix
+/// its branches share once ([`crate::tree::share`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FirstRead {
+    /// From the start: the attribute is part of the environment the model flies
+    /// in (the runway's µ, a steady crosswind) and of the initial condition.
+    Start,
+    /// When process `k`'s source event is recognised: its delay is read then,
+    /// its other attributes once it is open.
+    ProcessStart(usize),
+    /// When event `i` is first looked for (its if-event recognised): its
+    /// criterion's thresholds and its delay are read from then on.
+    EventLookedFor(usize),
+}
+
+impl FirstRead {
+    /// Whether a run whose executor is in the state `executor` may have read the
+    /// attribute (true from the step where it may first have been read on).
+    pub fn has_come(self, executor: &crate::scenario::executor::Executor<'_>) -> bool {
+        match self {
+            FirstRead::Start => true,
+            FirstRead::ProcessStart(k) => executor.process_started(k),
+            FirstRead::EventLookedFor(i) => executor.event_looked_for(i),
+        }
+    }
+}
+
+impl Target {
+    /// When a run first reads this attribute (see [`FirstRead`]).
+    pub fn first_read(&self) -> FirstRead {
+        match self {
+            Target::RunwayMu | Target::Crosswind => FirstRead::Start,
+            Target::ObserverGoal { process, .. }
+            | Target::WindIntensity { process }
+            | Target::RunwayProcessMu { process }
+            | Target::ProcessDelay { process }
+            | Target::ProcedureGoal { process }
+            | Target::ProcedureRateFactor { process, .. } => FirstRead::ProcessStart(*process),
+            Target::EventDelay { event } | Target::EventThreshold { event, .. } => {
+                FirstRead::EventLookedFor(*event)
+            }
+        }
+    }
+}
+
 /// Sets the constant goal of elementary observers `observers` of process `process`.
 pub fn set_observer_goal(case: &mut Case, process: usize, observers: &[usize], goal_si: f64) {
     if let Some(Kind::Observer(list)) = case

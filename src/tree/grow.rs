@@ -29,9 +29,8 @@ use crate::safety::{
 use crate::scenario::Case;
 use crate::simulate::{self, RunStatus};
 use crate::vars::Var;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 const G0_M_S2: f64 = 9.80665;
@@ -202,7 +201,8 @@ impl TreeRun {
         case
     }
 
-    /// Flies and grades one branch.
+    /// Flies and grades one branch on its own, from the start (what
+    /// [`grow`] gives for it, flying the prefixes branches share once).
     pub fn run_branch(
         &self,
         branch: &Branch,
@@ -211,6 +211,26 @@ impl TreeRun {
     ) -> BranchRecord {
         let started = Instant::now();
         let case = self.case_of(branch);
+        let mut impact = ImpactCheck::default();
+        let flown = simulate::run_until(&case, IMPACT_READS, |o| impact.ends(o))
+            .map(|(flight, summary, _log)| (flight, summary));
+        self.record_of(branch, &case, flown, impact, grader, keep_flight, started)
+    }
+
+    /// The record of `branch` (flown under `case`, with the failure to start or
+    /// the flight and its summary, and what the impact check saw), graded.
+    /// `started`: when the work on this branch began (its wall time).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn record_of(
+        &self,
+        branch: &Branch,
+        case: &Case,
+        flown: Result<(simulate::Flight, simulate::RunSummary), simulate::SimError>,
+        impact: ImpactCheck,
+        grader: &mut Grader,
+        keep_flight: bool,
+        started: Instant,
+    ) -> BranchRecord {
         let factors = self
             .plan
             .factors
@@ -239,27 +259,14 @@ impl TreeRun {
             flight_csv: None,
             track: crate::report::Track::default(),
         };
-        let mut impact_s = None;
-        let ended_by_impact = |o: &crate::dynamics::model::Outputs| {
-            let hit = is_terrain_impact(
-                o[Var::HeightAgl as usize],
-                o[Var::RadioAlt as usize],
-                o[Var::Gear as usize],
-            );
-            if hit {
-                impact_s = Some(o[Var::Time as usize]);
+        let (flight, summary) = match flown {
+            Ok(r) => r,
+            Err(e) => {
+                record.reason = Some(e.to_string());
+                record.wall_s = started.elapsed().as_secs_f64();
+                return record;
             }
-            hit
         };
-        let (flight, summary, _log) =
-            match simulate::run_until(&case, IMPACT_READS, ended_by_impact) {
-                Ok(r) => r,
-                Err(e) => {
-                    record.reason = Some(e.to_string());
-                    record.wall_s = started.elapsed().as_secs_f64();
-                    return record;
-                }
-            };
         record.simulated_s = summary.simulated_s;
         record.event_times = summary
             .event_times
@@ -280,7 +287,7 @@ impl TreeRun {
         };
         record.status = status;
         record.reason = reason;
-        if let Some(t_impact) = impact_s {
+        if let Some(t_impact) = impact.at_s {
             record.status = BranchStatus::TerrainImpact;
             record.reason = Some(format!("terrain impact at t = {t_impact:.2} s"));
             record.simulated_s = t_impact;
@@ -325,8 +332,30 @@ impl TreeRun {
     }
 }
 
+/// The terrain-impact check of a branch at each output sample
+/// ([`is_terrain_impact`]), and the time it first saw one.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct ImpactCheck {
+    pub at_s: Option<f64>,
+}
+
+impl ImpactCheck {
+    /// Whether the sample `o` ends the branch (the airframe meets the terrain).
+    pub fn ends(&mut self, o: &crate::dynamics::model::Outputs) -> bool {
+        let hit = is_terrain_impact(
+            o[Var::HeightAgl as usize],
+            o[Var::RadioAlt as usize],
+            o[Var::Gear as usize],
+        );
+        if hit {
+            self.at_s = Some(o[Var::Time as usize]);
+        }
+        hit
+    }
+}
+
 /// The variables the terrain-impact check of a branch reads at each sample.
-const IMPACT_READS: crate::vars::VarSet =
+pub(crate) const IMPACT_READS: crate::vars::VarSet =
     crate::vars::VarSet::of(&[Var::Time, Var::HeightAgl, Var::RadioAlt, Var::Gear]);
 
 /// Whether the airframe meets the terrain at a sample with CG height above the
@@ -390,10 +419,20 @@ fn metrics(flight: &crate::simulate::Flight) -> Metrics {
     }
 }
 
+/// What growing a tree took.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Grown {
+    /// Integration steps taken: a prefix branches share counts once
+    /// ([`crate::tree::share`]).
+    pub steps: u64,
+}
+
 /// Grows `branches` of `run` on `pool`, handing each record to `sink` on the
-/// calling thread as it is finished. `limit` stops after that many branches
-/// (an interruption on purpose: tests and `--limit`). If `sink` fails, the
-/// workers stop taking new branches and the error is returned.
+/// calling thread as it is finished. The prefixes branches fly alike are flown
+/// once ([`crate::tree::share`]); each record is what flying its branch alone
+/// gives ([`TreeRun::run_branch`]). `limit` stops after that many branches (an
+/// interruption on purpose: tests and `--limit`). If `sink` fails, the workers
+/// stop taking new work and the error is returned.
 pub fn grow<E: Send>(
     run: &TreeRun,
     branches: &[Branch],
@@ -401,28 +440,29 @@ pub fn grow<E: Send>(
     keep_flights: bool,
     limit: Option<usize>,
     mut sink: impl FnMut(BranchRecord) -> Result<(), E>,
-) -> Result<(), E> {
-    let todo = &branches[..limit.map_or(branches.len(), |l| l.min(branches.len()))];
+) -> Result<Grown, E> {
+    let todo: Vec<&Branch> = branches[..limit.map_or(branches.len(), |l| l.min(branches.len()))]
+        .iter()
+        .collect();
     let cancel = AtomicBool::new(false);
+    let steps = AtomicU64::new(0);
     std::thread::scope(|s| {
         let (tx, rx) = std::sync::mpsc::sync_channel::<BranchRecord>(64);
-        let cancel = &cancel;
+        let (cancel, steps, todo) = (&cancel, &steps, &todo);
         s.spawn(move || {
-            pool.install(|| {
-                todo.par_iter().for_each_init(
-                    || (tx.clone(), run.grader()),
-                    |(tx, grader), b| {
-                        if cancel.load(Ordering::Relaxed) {
-                            return;
-                        }
-                        let r = run.run_branch(b, grader, keep_flights);
-                        if tx.send(r).is_err() {
-                            cancel.store(true, Ordering::Relaxed);
-                        }
-                    },
-                );
-            });
-            drop(tx);
+            let emit = move |r: BranchRecord| {
+                if tx.send(r).is_err() {
+                    cancel.store(true, Ordering::Relaxed);
+                }
+            };
+            let sharing = super::share::Sharing {
+                run,
+                keep_flights,
+                cancel,
+                steps,
+                emit: &emit,
+            };
+            pool.install(|| sharing.fly(todo));
         });
         for record in rx {
             if let Err(e) = sink(record) {
@@ -431,5 +471,8 @@ pub fn grow<E: Send>(
             }
         }
         Ok(())
+    })?;
+    Ok(Grown {
+        steps: steps.load(Ordering::Relaxed),
     })
 }

@@ -15,6 +15,7 @@
 //! - [`hypothesis`]: formula (3), enumeration of combinations, growth rules;
 //! - [`forest`]: the forest file and the planned trees;
 //! - [`grow`]: flying and grading branches in parallel;
+//! - [`share`]: flying once the prefixes branches fly alike;
 //! - [`store`]: the SQLite forest store;
 //! - [`summary`]: per-tree summaries (Tables 14–15 style) and safety windows;
 //! - [`cli`]: `recon tree`.
@@ -25,6 +26,7 @@ pub mod factor;
 pub mod forest;
 pub mod grow;
 pub mod hypothesis;
+pub mod share;
 pub mod store;
 pub mod summary;
 
@@ -32,7 +34,7 @@ pub mod summary;
 pub use cli::{TreeArgs, run_tree};
 pub use factor::{Sweep, Target};
 pub use forest::{Branch, FactorPlan, Forest, TreePlan};
-pub use grow::{BranchRecord, BranchStatus, FactorValue, Metrics, TreeRun, grow};
+pub use grow::{BranchRecord, BranchStatus, FactorValue, Grown, Metrics, TreeRun, grow};
 pub use hypothesis::{Formula, FormulaError, Hypothesis, Rule};
 pub use store::{Store, StoreError};
 pub use summary::{Combination, TreeSummary, summarize};

@@ -60,9 +60,10 @@ pub struct CompareDef {
 /// A recorded attitude as the goal of a perceptual-motor loop (the silicon
 /// pilot's observer with an H-process goal, seed 001 frames (10) and (17)):
 /// the control gets, on top of its recorded (or configured, trimmed) value,
-/// Δu = gain·e + rate_gain·ω + integral_gain·∫e dt, with e = x − x_rec(t) and
+/// Δu = gain·e + rate_gain·(ω − ẋ_rec) + integral_gain·∫e dt, with e = x − x_rec(t),
 /// ω the body rate about the channel's axis (p for phi, q for theta, r for
-/// psi). Open-loop roll and heading integrate every small error of a recorded
+/// psi) and ẋ_rec the recorded attitude's rate (zero with `track_rate = false`,
+/// the default for a control the loop alone moves). Open-loop roll and heading integrate every small error of a recorded
 /// surface position; the loop holds the flight on the recorded attitude as the
 /// pilot did. The integral term is the seed pilot's rate command (control
 /// moved at a rate proportional to the error): with no recorded elevator (a
@@ -84,8 +85,13 @@ pub struct GoalDef {
     pub integral_gain: f64,
     /// The rate term acts on ω − ẋ_rec (ẋ_rec the slope of the recorded attitude
     /// between its samples) instead of ω: the loop follows a manoeuvre without lag.
+    /// Default: on when the control has a history (recorded in `drive`, or in
+    /// `schedule`), off when the loop alone moves it. On top of a recorded surface
+    /// the loop must vanish on the recorded flight; damping ω itself would oppose
+    /// every roll the pilot made with that surface (the engine-out twin: ±1.5° of
+    /// aileron in its first seconds, and an initial sideslip 6.6σ off the truth).
     #[serde(default)]
-    pub track_rate: bool,
+    pub track_rate: Option<bool>,
 }
 
 /// A validated goal loop.
@@ -1348,7 +1354,9 @@ fn build(
             gain: g.gain,
             rate_gain: g.rate_gain,
             integral_gain: g.integral_gain,
-            track_rate: g.track_rate,
+            track_rate: g
+                .track_rate
+                .unwrap_or(drive.iter().any(|(c, _, _)| *c == control)),
             times,
             values,
         });

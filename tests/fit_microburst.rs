@@ -95,7 +95,7 @@ fn fit_recovers_the_microburst_and_the_offsets_and_s0_flies_the_fit() {
     }
     let krms = kse.map(|s| (s / kcount).sqrt());
     println!("wind RMS against the truth: fit {rms:.3?} m/s, wind triangle {krms:.3?} m/s");
-    // measured: fit 0.164 / 0.055 / 0.040 (horizontal 0.173), triangle 0.18 / 0.15 / 0.78
+    // measured: fit 0.116 / 0.047 / 0.040 (horizontal 0.125), triangle 0.17 / 0.12 / 0.78
     // m/s (north, east, down). The bars for a full modern record: horizontal
     // ≤ 0.2 m/s, vertical ≤ 0.25 m/s, and better than the triangle, which the AoA vane
     // bias spoils. (Time nodes alone, without the downburst hypothesis, gave 0.32 / 0.07:
@@ -119,9 +119,9 @@ fn fit_recovers_the_microburst_and_the_offsets_and_s0_flies_the_fit() {
 
     // the hidden downburst (truth/truth.toml: shaft 2200 m north, 150 m east, R = 800 m,
     // peak outflow 11 m/s), the AoA vane bias, and the drag increment and thrust factor
-    // (truth 0.004, 0.96), each within 3σ of its identified value (measured 2150 ± 82,
-    // 191 ± 29, 795 ± 64 m, 9.9 ± 0.9 m/s, 0.395 ± 0.010 deg, 0.00477 ± 0.00033 and
-    // 0.9655 ± 0.0022). The last two were 4.2σ and 4.8σ off (0.00539, 0.9706) while the
+    // (truth 0.004, 0.96), each within 3σ of its identified value (measured 2153 ± 69,
+    // 181 ± 22, 758 ± 60 m, 9.4 ± 1.0 m/s, 0.395 ± 0.010 deg, 0.00461 ± 0.00033 and
+    // 0.9643 ± 0.0022; 2026-12-13, the bank loop's rate term on p − φ̇_rec). The last two were 4.2σ and 4.8σ off (0.00539, 0.9706) while the
     // gear discrete (up / in transit / down at 1 Hz) was read as straight lines between
     // its samples: its drag then sat up to a second away from the truth's in 31–36 s.
     // Flown as the gear actuator's 5 s ramp consistent with the samples they come back;

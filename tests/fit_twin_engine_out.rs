@@ -50,7 +50,8 @@ fn fit_beats_the_wind_triangle_in_the_engine_out_sideslip() {
     let out = recon::fit::run(&path, &case).unwrap();
     let r = &out.report;
     println!("{} after {} iterations", r.termination, r.iterations);
-    let flight = twin::truth(&case_dir());
+    // the truth with its body rates, for the initial state below
+    let flight = twin::truth_with(&case_dir(), &[Var::P, Var::Q, Var::R]);
     let [n, e, d, horizontal] = twin::wind_rms(r, &flight, r.window_s[0], r.window_s[1]);
     // the wind triangle on the same record, at its estimate times
     let t = twin::column(&flight, Var::Time);
@@ -75,7 +76,7 @@ fn fit_beats_the_wind_triangle_in_the_engine_out_sideslip() {
         "wind RMS against the truth: fit north {n:.3}, east {e:.3}, down {d:.3}, horizontal {horizontal:.3} m/s; \
          wind triangle horizontal {kh:.3}, down {kd:.3} m/s"
     );
-    // measured: fit horizontal 0.099 (north 0.077, east 0.063), down 0.025 m/s;
+    // measured: fit horizontal 0.069 (north 0.060, east 0.035), down 0.024 m/s;
     // triangle horizontal 5.62 (V·β), down 1.00 m/s (sideslip and AoA-vane bias ignored)
     assert!(
         kh > 0.5,
@@ -90,8 +91,8 @@ fn fit_beats_the_wind_triangle_in_the_engine_out_sideslip() {
     twin::assert_record_fitted(r);
 
     // the AoA-vane bias, drag increment and thrust factor within 3σ of the truth (0.4°,
-    // 0.004, 0.96). Measured 0.410 ± 0.012°, 0.00416 ± 0.00114 and 0.961 ± 0.009 (seeds 7
-    // and 42 of the same sensors: 0.00417 / 0.963 and 0.00324 / 0.953). Before, a track
+    // 0.004, 0.96). Measured 0.413 ± 0.012°, 0.00482 ± 0.00116 and 0.966 ± 0.009 (seeds 7
+    // and 42 of the same sensors: 0.00553 / 0.973 and 0.00412 / 0.961). Before, a track
     // sample whose step crossed north (359.9° → 0.1°) was interpolated without the wrap:
     // that residual jumped by ~900σ when a parameter moved the crossing, the yaw
     // increment's column came out 48 times too large, and the fit stopped on the jump at
@@ -104,27 +105,69 @@ fn fit_beats_the_wind_triangle_in_the_engine_out_sideslip() {
             ("thrust_factor", 0.96),
         ],
     );
-    // the identified initial sideslip against the truth's at the window start, found
-    // from a start of zero (the case gives no first guess). Measured: 4.79 ± 0.04° vs
-    // 5.25°: found, but not within 3σ. At the window start the pilot is working the
-    // ailerons (9° → 20° in one second) that the record samples at 2 Hz, and the first
-    // wind node takes the rest: the fitted east wind there is 4.77 against 4.33 m/s, the
-    // V·β of the 0.46° (by 45 s sideslip and wind agree with the truth to 0.05° and
-    // 0.05 m/s, S0 flown against the truth flight)
-    let beta0 = twin::at(&t, &twin::column(&flight, Var::Beta), r.window_s[0]).to_degrees();
-    let b = r.tuning.iter().find(|t| t.name == "initial_beta").unwrap();
-    println!("initial_beta = {} ± {} (truth {beta0})", b.value, b.sigma);
-    assert!(
-        (b.value - beta0).abs() < 1.0,
-        "initial beta {} vs {beta0}",
-        b.value
+    // every identified initial-state value within 3σ of the truth's at the window
+    // start, and the coefficient increments the truth does not have within 3σ of
+    // zero; the sideslip is found from a start of zero (the case gives no first
+    // guess). Measured (σ from the fit): α 2.956 vs 2.914° (0.7σ), β 5.369 ± 0.040 vs
+    // 5.318° (1.3σ), θ 0.6σ, φ 8.999 vs 8.997°, ψ 0.03σ, p −0.79 ± 0.26 vs −1.08°/s
+    // (1.1σ), q 0.6σ, r 0.4σ, altitude 0.7σ; ΔCm, ΔCl, ΔCn 0.6σ, 1.5σ, 0.8σ. Before
+    // (session 6) the aileron loop damped the body rate p: on top of the recorded
+    // aileron it opposed the pilot's rolls (±1.5° of aileron in the first seconds,
+    // where the pilot swings it 9° → 20°), and the fit took that up in the initial
+    // state and the first wind node: β 5.055° (6.6σ), φ 5.1σ, p +1.08°/s (8.2σ), and
+    // the first east node 4.58 ± 0.11 m/s against 4.33. With the rate term on p − φ̇_rec
+    // (the default on a recorded surface) that node is 4.25.
+    let truth_at = |v: Var| twin::at(&t, &twin::column(&flight, v), r.window_s[0]);
+    let fitted = out.problem.initial_state_at(&out.params);
+    let (phi, theta, psi) = fitted.euler_rad;
+    let deg = f64::to_degrees;
+    let heading_error = recon::pilot::wrap_angle(psi - truth_at(Var::Psi));
+    let checks = [
+        (
+            "initial_alpha",
+            deg(fitted.alpha_rad - truth_at(Var::Alpha)),
+        ),
+        ("initial_beta", deg(fitted.beta_rad - truth_at(Var::Beta))),
+        ("initial_theta", deg(theta - truth_at(Var::Theta))),
+        ("initial_phi", deg(phi - truth_at(Var::Phi))),
+        ("initial_psi", deg(heading_error)),
+        ("initial_p", deg(fitted.rates_rad_s.x - truth_at(Var::P))),
+        ("initial_q", deg(fitted.rates_rad_s.y - truth_at(Var::Q))),
+        ("initial_r", deg(fitted.rates_rad_s.z - truth_at(Var::R))),
+        (
+            "initial_altitude",
+            (fitted.altitude_m - truth_at(Var::AltMsl)) / 0.3048,
+        ),
+    ];
+    for (name, error) in checks {
+        let p = r.tuning.iter().find(|t| t.name == name).unwrap();
+        println!(
+            "{name}: fitted − truth {error:.4} {} (σ {:.4}, {:.2}σ)",
+            p.unit,
+            p.sigma,
+            error / p.sigma
+        );
+        assert!(
+            error.abs() < 3.0 * p.sigma,
+            "{name}: fitted − truth {error} {}, σ {}",
+            p.unit,
+            p.sigma
+        );
+    }
+    twin::assert_within_3_sigma(
+        r,
+        &[
+            ("delta_cm", 0.0),
+            ("delta_c_roll", 0.0),
+            ("delta_c_yaw", 0.0),
+        ],
     );
 }
 
 /// The Jacobian the fit uses is the slope of the residuals over a step 100 times
 /// larger: near the truth's tuning (from the fit's first guess of the wind and
 /// initial state) every model/initial-state column agrees with a central
-/// difference at step 1e-3 · (1 + |p|) to 5 % (measured: 1.3 % for ΔCD, the most
+/// difference at step 1e-3 · (1 + |p|) to 5 % (measured: 1.4 % for ΔCD, the most
 /// curved, below 1 % for the other 14). A residual that jumps inside the
 /// Jacobian's step, or a column taken from an inconsistent restart, fails this.
 /// (The jump found in session 5, a track sample across north, shows only where a

@@ -14,7 +14,14 @@ use std::path::Path;
 
 /// The truth flight of a twin case (`<case>/truth/truth.toml`).
 pub fn truth(case_dir: &Path) -> Flight {
-    let case = Case::load(&case_dir.join("truth/truth.toml")).unwrap();
+    truth_with(case_dir, &[])
+}
+
+/// The truth flight with `extra` variables recorded besides the case's own
+/// (the body rates, which the truth's output list leaves out).
+pub fn truth_with(case_dir: &Path, extra: &[Var]) -> Flight {
+    let mut case = Case::load(&case_dir.join("truth/truth.toml")).unwrap();
+    case.outputs.extend_from_slice(extra);
     recon::simulate::run(&case).unwrap().0
 }
 

@@ -647,6 +647,67 @@ fn sub_grid(run: &TreeRun) -> Vec<recon::tree::Branch> {
         .collect()
 }
 
+/// The nine seed trees, each bound to its case, constraints and categories.
+fn seed_tree_runs() -> Vec<TreeRun> {
+    let forest = Forest::load(&seed_dir().join("forest.toml")).unwrap();
+    let config = CategoryConfig::load(forest.categories_path.as_ref().unwrap()).unwrap();
+    forest
+        .trees
+        .iter()
+        .map(|plan| {
+            let case = Case::load(&plan.case_path).unwrap();
+            let path = plan
+                .constraints_path
+                .as_ref()
+                .unwrap_or(&forest.constraints_path);
+            let constraints = load_constraints(path).unwrap();
+            TreeRun::new(plan, &case, &constraints, &config).unwrap()
+        })
+        .collect()
+}
+
+/// Grows `branches` of `run` (sharing prefixes) and flies each alone; asserts the
+/// records are the same, value by value, and that sharing took fewer steps.
+fn assert_shared_equals_alone(run: &TreeRun, branches: &[recon::tree::Branch]) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let mut shared = Vec::new();
+    let grown = grow(run, branches, &pool, false, None, |r| {
+        shared.push(r);
+        Ok::<(), ()>(())
+    })
+    .unwrap();
+    shared.sort_by_key(|r| r.branch);
+    let alone: Vec<BranchRecord> = pool.install(|| {
+        use rayon::prelude::*;
+        branches
+            .par_iter()
+            .map(|b| run.run_branch(b, &mut run.grader(), false))
+            .collect()
+    });
+    let id = &run.plan.id;
+    assert_eq!(shared.len(), alone.len(), "tree {id}");
+    for (s, a) in shared.iter().zip(&alone) {
+        assert_eq!(s.results(), a.results(), "tree {id}, branch {}", a.branch);
+    }
+    let alone_steps: f64 = alone
+        .iter()
+        .map(|r| (r.simulated_s / run.baseline.dt_s).round())
+        .sum();
+    assert!(
+        (grown.steps as f64) < alone_steps,
+        "tree {id}: {} steps shared, {alone_steps:.0} alone",
+        grown.steps
+    );
+    println!(
+        "tree {id}: {} branches, {} steps shared, {alone_steps:.0} alone",
+        branches.len(),
+        grown.steps
+    );
+}
+
 /// Checked against: each branch flown alone from the start
 /// ([`TreeRun::run_branch`]). A tree flies the prefixes its branches share once
 /// (`recon::tree::share`); over a sub-grid of each of the nine seed trees (every
@@ -655,49 +716,22 @@ fn sub_grid(run: &TreeRun) -> Vec<recon::tree::Branch> {
 /// the same, bit for bit, and the shared run must take fewer steps.
 #[test]
 fn shared_prefixes_give_every_branch_its_own_flight() {
-    let forest = Forest::load(&seed_dir().join("forest.toml")).unwrap();
-    let config = CategoryConfig::load(forest.categories_path.as_ref().unwrap()).unwrap();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
-        .build()
-        .unwrap();
-    for plan in &forest.trees {
-        let case = Case::load(&plan.case_path).unwrap();
-        let path = plan
-            .constraints_path
-            .as_ref()
-            .unwrap_or(&forest.constraints_path);
-        let constraints = load_constraints(path).unwrap();
-        let mut run = TreeRun::new(plan, &case, &constraints, &config).unwrap();
+    for mut run in seed_tree_runs() {
         // long enough to pass every first read of the trees' factors
         run.baseline.duration_s = run.baseline.duration_s.min(70.0);
         let branches = sub_grid(&run);
-        assert!(branches.len() >= 2, "tree {}", plan.id);
-        let mut shared = Vec::new();
-        let grown = grow(&run, &branches, &pool, false, None, |r| {
-            shared.push(r);
-            Ok::<(), ()>(())
-        })
-        .unwrap();
-        shared.sort_by_key(|r| r.branch);
-        let mut grader = run.grader();
-        let alone: Vec<BranchRecord> = branches
-            .iter()
-            .map(|b| run.run_branch(b, &mut grader, false))
-            .collect();
-        assert_eq!(results(&shared), results(&alone), "tree {}", plan.id);
-        let alone_steps: f64 = alone.iter().map(|r| r.simulated_s / 0.01).sum();
-        assert!(
-            (grown.steps as f64) < alone_steps,
-            "tree {}: {} steps shared, {alone_steps:.0} alone",
-            plan.id,
-            grown.steps
-        );
-        println!(
-            "tree {}: {} branches, {} steps shared, {alone_steps:.0} alone",
-            plan.id,
-            branches.len(),
-            grown.steps
-        );
+        assert!(branches.len() >= 2, "tree {}", run.plan.id);
+        assert_shared_equals_alone(&run, &branches);
+    }
+}
+
+/// [`shared_prefixes_give_every_branch_its_own_flight`] over every branch of the
+/// whole seed forest (2,315), at full length. Slow (minutes on two cores):
+/// `cargo test --release --test tree_forest -- --ignored shared_prefixes`.
+#[test]
+#[ignore]
+fn shared_prefixes_give_every_branch_of_the_forest_its_own_flight() {
+    for run in seed_tree_runs() {
+        assert_shared_equals_alone(&run, &run.plan.branches());
     }
 }

@@ -3,11 +3,15 @@
 //! with one combination of factor values applied, flown and graded.
 //!
 //! Why it is built this way:
-//! - branches are independent (no shared RNG, no shared state besides the
-//!   read-only baseline), so they run in parallel on a rayon pool and the
-//!   stored result of a branch does not depend on the thread count or on
-//!   which other branches ran before it (which is what makes `--resume`
-//!   equivalent to an uninterrupted run);
+//! - a branch's record depends on its own factor values alone (no shared RNG,
+//!   no state shared besides the read-only baseline), so branches run in
+//!   parallel on a rayon pool and the stored result of a branch does not
+//!   depend on the thread count or on which other branches ran before it
+//!   (which is what makes `--resume` equivalent to an uninterrupted run);
+//! - what branches fly alike, up to the first moment one of their factors can
+//!   matter, is flown once ([`crate::tree::share`]); each branch goes on from a
+//!   copy of that run, and its record is the one flying it alone gives
+//!   ([`TreeRun::run_branch`], tested over the whole seed forest);
 //! - results go through a channel to one writer on the calling thread (the
 //!   SQLite connection is not shared), which commits each branch as it
 //!   arrives; the order of arrival does not matter because everything is
@@ -105,7 +109,9 @@ pub struct BranchRecord {
     pub event_times: Vec<(String, Option<f64>)>,
     pub metrics: Metrics,
     pub simulated_s: f64,
-    /// Wall time of the run, s: the only field that differs from run to run.
+    /// Wall time of the run, s: the only field that differs from run to run. In
+    /// a grown tree, the branch's own part: from where it left the prefix it
+    /// shares with others (a group flown as one flight: the whole of it).
     pub wall_s: f64,
     /// The flight as CSV, when asked for.
     #[serde(default)]

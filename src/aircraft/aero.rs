@@ -152,8 +152,10 @@ impl InlineTable {
             let (a, b) = (self.values[n - 2], self.values[n - 1]);
             return a + (b - a) * 1.0;
         }
+        // here x < bps[n − 1] and the unused breakpoints are +∞: the scan stops
+        // inside the table without counting to n
         let mut i = 0;
-        while i + 2 < n && self.bps[i + 1] < x {
+        while i + 2 < INLINE_BREAKPOINTS && self.bps[i + 1] < x {
             i += 1;
         }
         let f = (x - self.bps[i]) / (self.bps[i + 1] - self.bps[i]);

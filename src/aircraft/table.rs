@@ -210,14 +210,18 @@ impl Table {
         // the four (j, k) corners of a plane are at base + {0, dk, dj, dj + dk}
         let dk = k1 - k;
         let dj = (j1 - j) * n2;
-        let plane = |a: usize| {
-            let base = (a * n1 + j) * n2 + k;
-            match self.values.get(base..=base + dj + dk) {
-                Some(v) => lerp(lerp(v[0], v[dk], fk), lerp(v[dj], v[dj + dk], fk), fj),
-                None => 0.0,
-            }
-        };
+        let plane = |a: usize| self.plane((a * n1 + j) * n2 + k, dj, dk, fj, fk);
         lerp(plane(i), plane(i1), fi)
+    }
+
+    /// The bilinear interpolation of a three-argument table in one plane of its first
+    /// argument, from the corner at `base` (see [`Table::eval_located_3d`]).
+    #[inline(always)]
+    fn plane(&self, base: usize, dj: usize, dk: usize, fj: f64, fk: f64) -> f64 {
+        match self.values.get(base..=base + dj + dk) {
+            Some(v) => lerp(lerp(v[0], v[dk], fk), lerp(v[dj], v[dj + dk], fk), fj),
+            None => 0.0,
+        }
     }
 
     /// Value and slope d(value)/dx of a one-argument table at `x` (slope 0 outside the breakpoints).
@@ -272,15 +276,21 @@ fn locate(bps: &[f64], inv_span: f64, x: f64) -> (usize, f64) {
     let mut i = if n == 2 {
         0
     } else {
-        (((x - bps[0]) * inv_span) as usize).min(n - 2)
+        // (through i32: the cheaper conversion; the product is in [0, n − 1])
+        ((((x - bps[0]) * inv_span) as i32).max(0) as usize).min(n - 2)
     };
-    while i > 0 && bps[i] >= x {
-        i -= 1;
+    let (mut lo, mut hi) = (bps[i], bps[i + 1]);
+    // on an evenly spaced axis the guess is the interval: one test confirms it
+    if !(lo < x && x <= hi) {
+        while i > 0 && bps[i] >= x {
+            i -= 1;
+        }
+        while i + 2 < n && bps[i + 1] < x {
+            i += 1;
+        }
+        (lo, hi) = (bps[i], bps[i + 1]);
     }
-    while i + 2 < n && bps[i + 1] < x {
-        i += 1;
-    }
-    (i, (x - bps[i]) / (bps[i + 1] - bps[i]))
+    (i, (x - lo) / (hi - lo))
 }
 
 #[cfg(test)]

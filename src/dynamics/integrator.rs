@@ -142,23 +142,58 @@ fn move_toward(current: f64, target: f64, limit: &ControlLimit, dt: f64) -> f64 
 
 /// Applies the actuators' rate and position limits to a command: `current`
 /// becomes the command with each rate-limited control moved toward it from where
-/// it stood (written in place; the positions it stood at are read from a copy).
+/// it stood (written in place, field by field: nothing is copied but the fields
+/// that follow the command at once).
+///
+/// A control already at a command inside its limits stays where it is (moving
+/// toward it would add zero); when all of them are, nothing is computed.
 pub fn actuate(current: &mut Controls, command: &Controls, limits: &ControlLimits, dt: f64) {
-    let was = *current;
-    *current = *command;
-    let next = current;
-    next.elevator = move_toward(was.elevator, command.elevator, &limits.elevator, dt);
-    next.aileron = move_toward(was.aileron, command.aileron, &limits.aileron, dt);
-    next.rudder = move_toward(was.rudder, command.rudder, &limits.rudder, dt);
-    next.flap = move_toward(was.flap, command.flap, &limits.flap, dt);
-    next.gear = move_toward(was.gear, command.gear, &limits.gear, dt);
-    next.spoiler = move_toward(was.spoiler, command.spoiler, &limits.spoiler, dt);
-    next.airbrake = move_toward(was.airbrake, command.airbrake, &limits.airbrake, dt);
-    next.brake_left = move_toward(was.brake_left, command.brake_left, &limits.brake, dt);
-    next.brake_right = move_toward(was.brake_right, command.brake_right, &limits.brake, dt);
-    next.steering = move_toward(was.steering, command.steering, &limits.steering, dt);
-    for k in 0..MAX_ENGINES {
-        next.throttle[k] = move_toward(was.throttle[k], command.throttle[k], &limits.throttle, dt);
+    // every field by name (a new one is a compile error here until it is handled)
+    let Controls {
+        elevator,
+        aileron,
+        rudder,
+        flap,
+        gear,
+        spoiler,
+        airbrake,
+        brake_left,
+        brake_right,
+        steering,
+        throttle,
+        engine_running,
+        rain,
+        runway_mu,
+        wind_gates,
+    } = command;
+    // the controls without actuators: as commanded
+    current.engine_running = *engine_running;
+    current.rain = *rain;
+    current.runway_mu = *runway_mu;
+    current.wind_gates = *wind_gates;
+    let lim = limits;
+    toward(&mut current.elevator, *elevator, &lim.elevator, dt);
+    toward(&mut current.aileron, *aileron, &lim.aileron, dt);
+    toward(&mut current.rudder, *rudder, &lim.rudder, dt);
+    toward(&mut current.flap, *flap, &lim.flap, dt);
+    toward(&mut current.gear, *gear, &lim.gear, dt);
+    toward(&mut current.spoiler, *spoiler, &lim.spoiler, dt);
+    toward(&mut current.airbrake, *airbrake, &lim.airbrake, dt);
+    toward(&mut current.brake_left, *brake_left, &lim.brake, dt);
+    toward(&mut current.brake_right, *brake_right, &lim.brake, dt);
+    toward(&mut current.steering, *steering, &lim.steering, dt);
+    for (position, target) in current.throttle.iter_mut().zip(throttle) {
+        toward(position, *target, &lim.throttle, dt);
+    }
+}
+
+/// Moves one control toward its target ([`move_toward`]) unless it stands at a target
+/// inside its limits (where moving would add zero).
+#[inline(always)]
+fn toward(position: &mut f64, target: f64, limit: &ControlLimit, dt: f64) {
+    let settled = *position == target && limit.min <= target && target <= limit.max;
+    if !settled {
+        *position = move_toward(*position, target, limit, dt);
     }
 }
 
@@ -269,7 +304,11 @@ impl<'m> Simulation<'m> {
         self.steps += 1;
         // time from the step count: no drift from summing dt
         self.time_s = self.start_s + self.steps as f64 * dt;
-        if let Some(index) = (0..N_STATE).find(|&i| !next[i].is_finite()) {
+        // a sum of finite numbers is finite unless it overflows: one test for all
+        // of them, and the search for the culprit only when it fails
+        if !next.sum().is_finite()
+            && let Some(index) = (0..N_STATE).find(|&i| !next[i].is_finite())
+        {
             self.state = next;
             return Err(Divergence::NonFinite {
                 time_s: self.time_s,

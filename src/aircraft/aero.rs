@@ -551,6 +551,31 @@ impl AeroModel {
 mod tests {
     use super::*;
 
+    /// The inline table's scan (to a constant bound over its +∞ padding) against
+    /// [`Table::eval_1d`] of the same breakpoints (itself checked against a plain
+    /// scan in `table.rs`): bit for bit, from 2 to 8 breakpoints, between, at and
+    /// beyond them.
+    #[test]
+    fn inline_tables_interpolate_as_the_table_does() {
+        for n in 2..=INLINE_BREAKPOINTS {
+            let bps: Vec<f64> = (0..n).map(|k| (k * k) as f64 * 0.3 - 1.0).collect();
+            let values: Vec<f64> = (0..n).map(|k| ((k * 7) % 5) as f64 - 2.5).collect();
+            let table = Table::new_1d(bps.clone(), values).unwrap();
+            let inline = InlineTable::of(&table).unwrap();
+            let (lo, hi) = (bps[0] - 1.0, bps[n - 1] + 1.0);
+            let xs = (0..=500)
+                .map(|k| lo + (hi - lo) * f64::from(k) / 500.0)
+                .chain(bps.iter().copied());
+            for x in xs {
+                assert_eq!(
+                    inline.eval(x).to_bits(),
+                    table.eval_1d(x).to_bits(),
+                    "n = {n}, x = {x}"
+                );
+            }
+        }
+    }
+
     /// The compiled form of each axis (constants summed, linear pairs, inline
     /// tabled terms, the rest) against the definition: the plain sum of the
     /// commuter's terms, each evaluated on its own, on inputs spread over and

@@ -297,6 +297,37 @@ fn locate(bps: &[f64], inv_span: f64, x: f64) -> (usize, f64) {
 mod tests {
     use super::*;
 
+    /// `locate` (a guess from the mean spacing, one test, a correcting scan) against
+    /// its definition by a plain scan: the last breakpoint below x, on an unevenly
+    /// spaced axis where the guess is often wrong, at and between the breakpoints,
+    /// beyond the ends and at NaN. Exact: the same interval and the same fraction.
+    #[test]
+    fn locate_is_the_scan_it_replaces() {
+        let bps = vec![-3.0, -1.0, -0.5, 0.0, 0.1, 2.0, 7.5];
+        let n = bps.len();
+        let t = Table::new_1d(bps.clone(), vec![0.0; n]).unwrap();
+        let reference = |x: f64| {
+            if x.is_nan() || x <= bps[0] {
+                (0, 0.0)
+            } else if x >= bps[n - 1] {
+                (n - 2, 1.0)
+            } else {
+                let i = (0..n - 1).rev().find(|&i| bps[i] < x).unwrap();
+                (i, (x - bps[i]) / (bps[i + 1] - bps[i]))
+            }
+        };
+        let xs = (0..=4000)
+            .map(|k| -4.0 + 12.0 * f64::from(k) / 4000.0)
+            .chain(bps.iter().copied())
+            .chain([f64::NAN, f64::INFINITY, f64::NEG_INFINITY]);
+        for x in xs {
+            let l = t.locate(0, x);
+            let (i, f) = reference(x);
+            assert_eq!(l.index, i, "x = {x}");
+            assert_eq!(l.fraction.to_bits(), f.to_bits(), "x = {x}");
+        }
+    }
+
     #[test]
     fn one_d_interpolates_and_clamps() {
         // JSBSim L410 CLalpha table: value at 0.11 rad is the midpoint 0.83.

@@ -439,3 +439,53 @@ fn normalize_quaternion(x: &mut StateVec) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The rate limit worked by hand on the commuter's limits: a control moves by its
+    /// fast rate times the step toward its command and ends exactly on it; one standing
+    /// at its command stays; one at a command outside its range (equal to its position)
+    /// still goes to the limit; the controls without actuators follow at once.
+    #[test]
+    fn actuate_moves_at_the_fast_rate_and_settles_on_the_command() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/aircraft/commuter.toml");
+        let ac = crate::aircraft::Aircraft::load(&path).unwrap();
+        let lim = &ac.controls;
+        let dt = 0.01;
+        let mut current = Controls {
+            flap: 0.2,
+            gear: 2.0,
+            ..Controls::default()
+        };
+        let command = Controls {
+            elevator: lim.elevator.max,
+            flap: 0.2,
+            gear: 2.0,
+            rain: 1e-5,
+            engine_running: [false, true, true, true],
+            ..Controls::default()
+        };
+        actuate(&mut current, &command, lim, dt);
+        assert_eq!(
+            current.elevator,
+            (lim.elevator.rates[3] * dt).min(lim.elevator.max)
+        );
+        assert_eq!(current.flap, 0.2);
+        assert_eq!(
+            current.gear,
+            2.0 - (lim.gear.rates[3] * dt).min(2.0 - lim.gear.max)
+        );
+        assert_eq!(
+            (current.rain, current.engine_running),
+            (1e-5, [false, true, true, true])
+        );
+        for _ in 0..100_000 {
+            actuate(&mut current, &command, lim, dt);
+        }
+        assert_eq!(current.elevator, lim.elevator.max);
+        assert_eq!(current.gear, lim.gear.max);
+    }
+}

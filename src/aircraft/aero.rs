@@ -142,7 +142,8 @@ impl InlineTable {
     /// The same interpolation as [`Table::eval_1d`] (same interval choice, same arithmetic).
     #[inline(always)]
     fn eval(&self, x: f64) -> f64 {
-        let n = self.n.min(INLINE_BREAKPOINTS);
+        // (2 ≤ n ≤ 8 by construction; the clamp lets the indices below go unchecked)
+        let n = self.n.clamp(2, INLINE_BREAKPOINTS);
         // clamped ends: the fractions 0 and 1 of the table's lerp, kept (signed zeros)
         if x.is_nan() || x <= self.bps[0] {
             let (a, b) = (self.values[0], self.values[1]);
@@ -386,7 +387,7 @@ impl AxisTerms {
         for t in &axis.terms {
             match (t.factors.as_slice(), &t.table) {
                 ([], None) => axis.constant += t.value,
-                ([f], None) => axis.linear.push((t.value, *f)),
+                ([f], None) => axis.linear.push((t.value, (*f).min(N_AERO_INPUTS - 1))),
                 _ => match TabledTerm::of(t) {
                     Some(tabled) => axis.tabled.push(tabled),
                     None => axis.general.push(t.clone()),
@@ -406,7 +407,8 @@ impl AxisTerms {
     pub fn eval(&self, inputs: &[f64; N_AERO_INPUTS]) -> f64 {
         let mut c = self.constant;
         for &(value, input) in &self.linear {
-            c += value * inputs.get(input).copied().unwrap_or(0.0);
+            // (the index is an input's, below N_AERO_INPUTS by construction)
+            c += value * inputs[input];
         }
         for t in &self.tabled {
             c += t.eval(inputs);

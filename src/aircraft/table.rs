@@ -197,7 +197,7 @@ impl Table {
     }
 
     /// Value of a three-argument table from located arguments.
-    #[inline]
+    #[inline(always)]
     pub fn eval_located_3d(&self, a: Located, b: Located, c: Located) -> f64 {
         let n1 = self.dims[1];
         let n2 = self.dims[2];

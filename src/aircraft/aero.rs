@@ -142,7 +142,8 @@ impl InlineTable {
     /// The same interpolation as [`Table::eval_1d`] (same interval choice, same arithmetic).
     #[inline(always)]
     fn eval(&self, x: f64) -> f64 {
-        let n = self.n.min(INLINE_BREAKPOINTS);
+        // (2 ≤ n ≤ 8 by construction; the clamp lets the indices below go unchecked)
+        let n = self.n.clamp(2, INLINE_BREAKPOINTS);
         // clamped ends: the fractions 0 and 1 of the table's lerp, kept (signed zeros)
         if x.is_nan() || x <= self.bps[0] {
             let (a, b) = (self.values[0], self.values[1]);
@@ -152,8 +153,10 @@ impl InlineTable {
             let (a, b) = (self.values[n - 2], self.values[n - 1]);
             return a + (b - a) * 1.0;
         }
+        // here x < bps[n − 1] and the unused breakpoints are +∞: the scan stops
+        // inside the table without counting to n
         let mut i = 0;
-        while i + 2 < n && self.bps[i + 1] < x {
+        while i + 2 < INLINE_BREAKPOINTS && self.bps[i + 1] < x {
             i += 1;
         }
         let f = (x - self.bps[i]) / (self.bps[i + 1] - self.bps[i]);
@@ -384,7 +387,7 @@ impl AxisTerms {
         for t in &axis.terms {
             match (t.factors.as_slice(), &t.table) {
                 ([], None) => axis.constant += t.value,
-                ([f], None) => axis.linear.push((t.value, *f)),
+                ([f], None) => axis.linear.push((t.value, (*f).min(N_AERO_INPUTS - 1))),
                 _ => match TabledTerm::of(t) {
                     Some(tabled) => axis.tabled.push(tabled),
                     None => axis.general.push(t.clone()),
@@ -404,7 +407,8 @@ impl AxisTerms {
     pub fn eval(&self, inputs: &[f64; N_AERO_INPUTS]) -> f64 {
         let mut c = self.constant;
         for &(value, input) in &self.linear {
-            c += value * inputs.get(input).copied().unwrap_or(0.0);
+            // (the index is an input's, below N_AERO_INPUTS by construction)
+            c += value * inputs[input];
         }
         for t in &self.tabled {
             c += t.eval(inputs);
@@ -548,6 +552,31 @@ impl AeroModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The inline table's scan (to a constant bound over its +∞ padding) against
+    /// [`Table::eval_1d`] of the same breakpoints (itself checked against a plain
+    /// scan in `table.rs`): bit for bit, from 2 to 8 breakpoints, between, at and
+    /// beyond them.
+    #[test]
+    fn inline_tables_interpolate_as_the_table_does() {
+        for n in 2..=INLINE_BREAKPOINTS {
+            let bps: Vec<f64> = (0..n).map(|k| (k * k) as f64 * 0.3 - 1.0).collect();
+            let values: Vec<f64> = (0..n).map(|k| ((k * 7) % 5) as f64 - 2.5).collect();
+            let table = Table::new_1d(bps.clone(), values).unwrap();
+            let inline = InlineTable::of(&table).unwrap();
+            let (lo, hi) = (bps[0] - 1.0, bps[n - 1] + 1.0);
+            let xs = (0..=500)
+                .map(|k| lo + (hi - lo) * f64::from(k) / 500.0)
+                .chain(bps.iter().copied());
+            for x in xs {
+                assert_eq!(
+                    inline.eval(x).to_bits(),
+                    table.eval_1d(x).to_bits(),
+                    "n = {n}, x = {x}"
+                );
+            }
+        }
+    }
 
     /// The compiled form of each axis (constants summed, linear pairs, inline
     /// tabled terms, the rest) against the definition: the plain sum of the

@@ -197,7 +197,7 @@ impl Table {
     }
 
     /// Value of a three-argument table from located arguments.
-    #[inline]
+    #[inline(always)]
     pub fn eval_located_3d(&self, a: Located, b: Located, c: Located) -> f64 {
         let n1 = self.dims[1];
         let n2 = self.dims[2];
@@ -210,14 +210,18 @@ impl Table {
         // the four (j, k) corners of a plane are at base + {0, dk, dj, dj + dk}
         let dk = k1 - k;
         let dj = (j1 - j) * n2;
-        let plane = |a: usize| {
-            let base = (a * n1 + j) * n2 + k;
-            match self.values.get(base..=base + dj + dk) {
-                Some(v) => lerp(lerp(v[0], v[dk], fk), lerp(v[dj], v[dj + dk], fk), fj),
-                None => 0.0,
-            }
-        };
+        let plane = |a: usize| self.plane((a * n1 + j) * n2 + k, dj, dk, fj, fk);
         lerp(plane(i), plane(i1), fi)
+    }
+
+    /// The bilinear interpolation of a three-argument table in one plane of its first
+    /// argument, from the corner at `base` (see [`Table::eval_located_3d`]).
+    #[inline(always)]
+    fn plane(&self, base: usize, dj: usize, dk: usize, fj: f64, fk: f64) -> f64 {
+        match self.values.get(base..=base + dj + dk) {
+            Some(v) => lerp(lerp(v[0], v[dk], fk), lerp(v[dj], v[dj + dk], fk), fj),
+            None => 0.0,
+        }
     }
 
     /// Value and slope d(value)/dx of a one-argument table at `x` (slope 0 outside the breakpoints).
@@ -272,20 +276,57 @@ fn locate(bps: &[f64], inv_span: f64, x: f64) -> (usize, f64) {
     let mut i = if n == 2 {
         0
     } else {
-        (((x - bps[0]) * inv_span) as usize).min(n - 2)
+        // (through i32: the cheaper conversion; the product is in [0, n − 1])
+        ((((x - bps[0]) * inv_span) as i32).max(0) as usize).min(n - 2)
     };
-    while i > 0 && bps[i] >= x {
-        i -= 1;
+    let (mut lo, mut hi) = (bps[i], bps[i + 1]);
+    // on an evenly spaced axis the guess is the interval: one test confirms it
+    if !(lo < x && x <= hi) {
+        while i > 0 && bps[i] >= x {
+            i -= 1;
+        }
+        while i + 2 < n && bps[i + 1] < x {
+            i += 1;
+        }
+        (lo, hi) = (bps[i], bps[i + 1]);
     }
-    while i + 2 < n && bps[i + 1] < x {
-        i += 1;
-    }
-    (i, (x - bps[i]) / (bps[i + 1] - bps[i]))
+    (i, (x - lo) / (hi - lo))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `locate` (a guess from the mean spacing, one test, a correcting scan) against
+    /// its definition by a plain scan: the last breakpoint below x, on an unevenly
+    /// spaced axis where the guess is often wrong, at and between the breakpoints,
+    /// beyond the ends and at NaN. Exact: the same interval and the same fraction.
+    #[test]
+    fn locate_is_the_scan_it_replaces() {
+        let bps = vec![-3.0, -1.0, -0.5, 0.0, 0.1, 2.0, 7.5];
+        let n = bps.len();
+        let t = Table::new_1d(bps.clone(), vec![0.0; n]).unwrap();
+        let reference = |x: f64| {
+            if x.is_nan() || x <= bps[0] {
+                (0, 0.0)
+            } else if x >= bps[n - 1] {
+                (n - 2, 1.0)
+            } else {
+                let i = (0..n - 1).rev().find(|&i| bps[i] < x).unwrap();
+                (i, (x - bps[i]) / (bps[i + 1] - bps[i]))
+            }
+        };
+        let xs = (0..=4000)
+            .map(|k| -4.0 + 12.0 * f64::from(k) / 4000.0)
+            .chain(bps.iter().copied())
+            .chain([f64::NAN, f64::INFINITY, f64::NEG_INFINITY]);
+        for x in xs {
+            let l = t.locate(0, x);
+            let (i, f) = reference(x);
+            assert_eq!(l.index, i, "x = {x}");
+            assert_eq!(l.fraction.to_bits(), f.to_bits(), "x = {x}");
+        }
+    }
 
     #[test]
     fn one_d_interpolates_and_clamps() {

@@ -603,7 +603,7 @@ impl<'m, 's> FlightRun<'m, 's> {
                 return Advance::Watched { step };
             }
             if self.executor.stopped().is_some() {
-                if step > 1 && (step - 1) % self.every != 0 {
+                if step > 1 && !(step - 1).is_multiple_of(self.every) {
                     record(&self.sim.outputs(), &mut self.flight);
                 }
                 self.ended = true;
@@ -619,7 +619,7 @@ impl<'m, 's> FlightRun<'m, 's> {
             self.step = step;
             self.executor.freeze_states(&mut self.sim);
             // (what is not computed is stale: the executor reads only what it asks for)
-            if step % self.every == 0 {
+            if step.is_multiple_of(self.every) {
                 self.sim
                     .observe_into_and_keep(self.sample_vars, &mut self.values);
                 if self.geodetic {

@@ -28,7 +28,6 @@
 use super::factor::FirstRead;
 use super::forest::Branch;
 use super::grow::{BranchRecord, IMPACT_READS, ImpactCheck, TreeRun};
-use crate::dynamics::model::Model;
 use crate::scenario::Case;
 use crate::simulate::{self, Advance, FlightRun};
 use rayon::prelude::*;
@@ -99,7 +98,7 @@ impl Sharing<'_> {
                 .for_each(|part| self.start(part, first_reads, fixed.clone()));
             return;
         }
-        self.go_on(group, first_reads, &unfixed, &run, &model);
+        self.go_on(group, first_reads, &unfixed, &run);
     }
 
     /// Flies `group` on from `from` (flown so far under any of the group's
@@ -110,7 +109,6 @@ impl Sharing<'_> {
         first_reads: &[FirstRead],
         unfixed: &[usize],
         from: &FlightRun<'_, '_>,
-        model: &Model,
     ) {
         if self.cancel.load(Ordering::Relaxed) {
             return;
@@ -173,7 +171,7 @@ impl Sharing<'_> {
                         .collect();
                     groups_by(group, &read_now)
                         .par_iter()
-                        .for_each(|part| self.go_on(part, first_reads, &still, &checkpoint, model));
+                        .for_each(|part| self.go_on(part, first_reads, &still, &checkpoint));
                     return;
                 }
             }

@@ -10,6 +10,7 @@
 //! are rejected, dropped or sorted as the map's `time_order` says.
 
 use super::channel_map::{CsvOptions, ResolvedChannel, TimeFormat, TimeOrder};
+use super::csv_records::RecordReader;
 use super::{Channel, Format, ImportError, Importer, Position, RecorderMap, Recording, Warnings};
 use crate::units;
 use std::io::Read;
@@ -93,6 +94,15 @@ struct TimeParser {
 }
 
 impl TimeParser {
+    /// The common cell, seconds as a plain decimal, straight from its bytes
+    /// (what [`parse`](Self::parse) gives it); `None` sends the cell there.
+    fn parse_fast(&self, cell: &[u8]) -> Option<f64> {
+        match self.format {
+            TimeFormat::Seconds => fast_decimal(cell).map(|t| t * self.scale),
+            _ => None,
+        }
+    }
+
     fn parse(&mut self, cell: &str, sub: Option<&str>) -> Result<f64, String> {
         match self.format {
             TimeFormat::Seconds => parse_f64(cell)
@@ -154,41 +164,33 @@ pub fn parse_f64(s: &str) -> Option<f64> {
 /// decimal it handles exactly, `None` for anything else (then `str::parse`
 /// decides, after the UTF-8 check).
 fn fast_decimal(b: &[u8]) -> Option<f64> {
-    let (neg, digits) = match b.first() {
-        Some(b'-') => (true, &b[1..]),
-        Some(b'+') => (false, &b[1..]),
+    let (neg, digits) = match b {
+        [b'-', rest @ ..] => (true, rest),
+        [b'+', rest @ ..] => (false, rest),
         _ => (false, b),
     };
-    // a run of digits from `i` into the mantissa `m`: how many
-    let digits_into = |m: &mut u64, mut i: usize| {
-        let start = i;
-        while let Some(d) = digits
-            .get(i)
-            .map(|c| c.wrapping_sub(b'0'))
-            .filter(|d| *d <= 9)
-        {
-            *m = m.wrapping_mul(10).wrapping_add(u64::from(d));
-            i += 1;
-        }
-        i - start
-    };
-    let mut m: u64 = 0;
-    // integer digits, then the fraction's
-    let int_digits = digits_into(&mut m, 0);
-    let mut i = int_digits;
-    let mut decimals = 0;
-    if digits.get(i) == Some(&b'.') {
-        decimals = digits_into(&mut m, i + 1);
-        i += 1 + decimals;
+    // at most 19 digits (no u64 overflow) and one point
+    if digits.len() > 20 {
+        return None;
     }
-    let n_digits = int_digits + decimals;
-    // 19 digits cannot overflow a u64; exactness needs m <= 2^53
-    if i != digits.len()
-        || n_digits == 0
-        || n_digits > 19
-        || m > (1u64 << 53)
-        || decimals >= POW10.len()
-    {
+    let mut m: u64 = 0;
+    let mut point: Option<usize> = None;
+    for (i, &c) in digits.iter().enumerate() {
+        let d = c.wrapping_sub(b'0');
+        if d <= 9 {
+            m = m.wrapping_mul(10).wrapping_add(u64::from(d));
+        } else if c == b'.' && point.is_none() {
+            point = Some(i);
+        } else {
+            return None;
+        }
+    }
+    let (n_digits, decimals) = match point {
+        Some(i) => (digits.len() - 1, digits.len() - 1 - i),
+        None => (digits.len(), 0),
+    };
+    // exactness needs m <= 2^53
+    if n_digits == 0 || n_digits > 19 || m > (1u64 << 53) || decimals >= POW10.len() {
         return None;
     }
     let v = m as f64 / POW10[decimals];
@@ -227,14 +229,9 @@ pub fn import_reader<R: Read>(
     head.truncate(n);
     let delimiter = delimiter_of(opts, &head, &map.path)?;
     let chained = std::io::Cursor::new(head).chain(reader);
-    let mut rdr = ::csv::ReaderBuilder::new()
-        .has_headers(false)
-        .flexible(true)
-        .delimiter(delimiter)
-        .from_reader(chained);
+    let mut record = RecordReader::new(chained, delimiter);
 
     let mut warnings = Warnings::new(path);
-    let mut record = ::csv::ByteRecord::new();
     let mut header: Option<Vec<String>> = None;
     // (column, index into `resolved`/`channels`)
     let mut mapped: Vec<(usize, usize)> = Vec::new();
@@ -255,40 +252,21 @@ pub fn import_reader<R: Read>(
     let mut rows = 0u64;
 
     loop {
-        let more = match rdr.read_byte_record(&mut record) {
-            Ok(m) => m,
+        let row = match record.read_record() {
+            Ok(Some(row)) => row,
+            Ok(None) => break,
             Err(e) => {
-                let row = e.position().map(|p| p.line()).unwrap_or(0);
-                match e.kind() {
-                    ::csv::ErrorKind::Io(_) => {
-                        return Err(ImportError::format(
-                            path,
-                            Position::Row {
-                                row,
-                                column: None,
-                                name: None,
-                            },
-                            format!("read error: {e}"),
-                        ));
-                    }
-                    _ => {
-                        warnings.push(
-                            Position::Row {
-                                row,
-                                column: None,
-                                name: None,
-                            },
-                            format!("unreadable row skipped: {e}"),
-                        );
-                        continue;
-                    }
-                }
+                return Err(ImportError::format(
+                    path,
+                    Position::Row {
+                        row: 0,
+                        column: None,
+                        name: None,
+                    },
+                    format!("read error: {e}"),
+                ));
             }
         };
-        if !more {
-            break;
-        }
-        let row = record.position().map(|p| p.line()).unwrap_or(0);
         if row < opts.names_row {
             continue;
         }
@@ -419,11 +397,17 @@ pub fn import_reader<R: Read>(
         if record.len() == 1 && trim(record.get(0).unwrap_or(b"")).is_empty() {
             continue; // blank line
         }
-        let tcell = String::from_utf8_lossy(record.get(time_col).map(trim).unwrap_or(b""));
-        let sub = tp.subframes.map(|(c, _, _)| {
-            String::from_utf8_lossy(record.get(c).map(trim).unwrap_or(b"")).into_owned()
-        });
-        let t = match tp.parse(&tcell, sub.as_deref()) {
+        let tbytes = record.get(time_col).map(trim).unwrap_or(b"");
+        let parsed = match tp.parse_fast(tbytes) {
+            Some(t) => Ok(t),
+            None => {
+                let sub = tp.subframes.map(|(c, _, _)| {
+                    String::from_utf8_lossy(record.get(c).map(trim).unwrap_or(b"")).into_owned()
+                });
+                tp.parse(&String::from_utf8_lossy(tbytes), sub.as_deref())
+            }
+        };
+        let t = match parsed {
             Ok(t) => t,
             Err(msg) => {
                 warnings.push(

@@ -23,6 +23,7 @@ pub mod cdr;
 pub mod channel_map;
 pub mod cli;
 pub mod csv;
+pub mod csv_records;
 pub mod export;
 pub mod json_fields;
 pub mod mcap;

@@ -287,24 +287,74 @@ impl Channel {
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         let mut last_valid: Option<f64> = None;
         let mut in_invalid = false;
-        for (&t, &v) in self.times.iter().zip(&self.values) {
-            if !v.is_finite() {
-                in_invalid = true;
+        // blocks of samples all valid (the common case) in a tight loop:
+        // the same counts, range and gaps as the sample-by-sample one below
+        const BLOCK: usize = 256;
+        for (times, values) in self.times.chunks(BLOCK).zip(self.values.chunks(BLOCK)) {
+            if let (Some(&t0), Some(&t_end)) = (times.first(), times.last())
+                && values.iter().fold(true, |all, v| all & v.is_finite())
+            {
+                if let Some(prev) = last_valid
+                    && (in_invalid || t0 - prev > limit_s)
+                {
+                    on_gap(Gap {
+                        start_s: prev,
+                        end_s: t0,
+                    });
+                }
+                let later = times.get(1..).unwrap_or_default();
+                let over = |(t1, t0): (&f64, &f64)| t1 - t0 > limit_s;
+                if later.iter().zip(times).fold(false, |any, p| any | over(p)) {
+                    for (t1, t0) in later.iter().zip(times) {
+                        if t1 - t0 > limit_s {
+                            on_gap(Gap {
+                                start_s: *t0,
+                                end_s: *t1,
+                            });
+                        }
+                    }
+                }
+                // finite values: plain comparisons give min and max, four
+                // lanes at a time
+                let mut lanes_lo = [lo; 4];
+                let mut lanes_hi = [hi; 4];
+                let (quads, rest) = values.as_chunks::<4>();
+                for q in quads {
+                    for j in 0..4 {
+                        lanes_lo[j] = if q[j] < lanes_lo[j] { q[j] } else { lanes_lo[j] };
+                        lanes_hi[j] = if q[j] > lanes_hi[j] { q[j] } else { lanes_hi[j] };
+                    }
+                }
+                for &v in rest.iter().chain(&lanes_lo) {
+                    lo = if v < lo { v } else { lo };
+                }
+                for &v in rest.iter().chain(&lanes_hi) {
+                    hi = if v > hi { v } else { hi };
+                }
+                valid += values.len();
+                in_invalid = false;
+                last_valid = Some(t_end);
                 continue;
             }
-            valid += 1;
-            lo = lo.min(v);
-            hi = hi.max(v);
-            if let Some(prev) = last_valid
-                && (in_invalid || t - prev > limit_s)
-            {
-                on_gap(Gap {
-                    start_s: prev,
-                    end_s: t,
-                });
+            for (&t, &v) in times.iter().zip(values) {
+                if !v.is_finite() {
+                    in_invalid = true;
+                    continue;
+                }
+                valid += 1;
+                lo = if v < lo { v } else { lo };
+                hi = if v > hi { v } else { hi };
+                if let Some(prev) = last_valid
+                    && (in_invalid || t - prev > limit_s)
+                {
+                    on_gap(Gap {
+                        start_s: prev,
+                        end_s: t,
+                    });
+                }
+                in_invalid = false;
+                last_valid = Some(t);
             }
-            in_invalid = false;
-            last_valid = Some(t);
         }
         if in_invalid && let (Some(prev), Some(&end)) = (last_valid, self.times.last()) {
             on_gap(Gap {
@@ -387,7 +437,13 @@ impl Channel {
 
     /// Sorts the samples by time (stable: equal times keep file order).
     pub fn sort_by_time(&mut self) {
-        if self.times.windows(2).all(|w| w[0] <= w[1]) {
+        // every pair checked, without an early exit: a loop that vectorizes
+        let later = self.times.get(1..).unwrap_or_default();
+        if later
+            .iter()
+            .zip(&self.times)
+            .fold(true, |sorted, (t1, t0)| sorted & (t0 <= t1))
+        {
             return;
         }
         let mut idx: Vec<usize> = (0..self.times.len()).collect();
@@ -484,18 +540,31 @@ fn median_spacing_bracketed(times: &[f64]) -> Option<f64> {
     let (lo, hi) = (quantile(0.45)?, quantile(0.55)?);
     let (mut n, mut below, mut at_lo, mut at_hi) = (0usize, 0usize, 0usize, 0usize);
     let mut inside = Vec::new();
-    for w in times.windows(2) {
-        let dt = w[1] - w[0];
-        if dt > 0.0 {
-            n += 1;
-            if dt < lo {
-                below += 1;
-            } else if dt == lo {
-                at_lo += 1;
-            } else if dt < hi {
-                inside.push(dt);
-            } else if dt == hi {
-                at_hi += 1;
+    let later = times.get(1..).unwrap_or_default();
+    if lo == hi {
+        // regular sampling: nothing is strictly inside; counted without
+        // branches (lo > 0, so dt == lo implies dt > 0)
+        for (t1, t0) in later.iter().zip(times) {
+            let dt = t1 - t0;
+            let positive = dt > 0.0;
+            n += usize::from(positive);
+            below += usize::from(positive & (dt < lo));
+            at_lo += usize::from(dt == lo);
+        }
+    } else {
+        for (t1, t0) in later.iter().zip(times) {
+            let dt = t1 - t0;
+            if dt > 0.0 {
+                n += 1;
+                if dt < lo {
+                    below += 1;
+                } else if dt == lo {
+                    at_lo += 1;
+                } else if dt < hi {
+                    inside.push(dt);
+                } else if dt == hi {
+                    at_hi += 1;
+                }
             }
         }
     }

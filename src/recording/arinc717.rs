@@ -601,11 +601,13 @@ impl WordReader<'_> {
         match self.format {
             WordFormat::Aligned16 if pos.is_multiple_of(8) => {
                 let from = self.bytes.get(pos / 8..).unwrap_or(&[]);
-                let mut pairs = from.chunks_exact(2);
-                for w in out.iter_mut() {
-                    *w = pairs
-                        .next()
-                        .map_or(0, |b| u16::from_le_bytes([b[0], b[1]]) & 0x0FFF);
+                // a plain zip over byte pairs (vectorizes), zeros past the end
+                let (pairs, _) = from.as_chunks::<2>();
+                for (w, b) in out.iter_mut().zip(pairs) {
+                    *w = u16::from_le_bytes(*b) & 0x0FFF;
+                }
+                for w in out.iter_mut().skip(pairs.len()) {
+                    *w = 0;
                 }
             }
             // the whole subframe and one byte more in the file: each word from the

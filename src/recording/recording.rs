@@ -321,8 +321,16 @@ impl Channel {
                 let (quads, rest) = values.as_chunks::<4>();
                 for q in quads {
                     for j in 0..4 {
-                        lanes_lo[j] = if q[j] < lanes_lo[j] { q[j] } else { lanes_lo[j] };
-                        lanes_hi[j] = if q[j] > lanes_hi[j] { q[j] } else { lanes_hi[j] };
+                        lanes_lo[j] = if q[j] < lanes_lo[j] {
+                            q[j]
+                        } else {
+                            lanes_lo[j]
+                        };
+                        lanes_hi[j] = if q[j] > lanes_hi[j] {
+                            q[j]
+                        } else {
+                            lanes_hi[j]
+                        };
                     }
                 }
                 for &v in rest.iter().chain(&lanes_lo) {

@@ -474,16 +474,51 @@ impl<'m, 's> FlightRun<'m, 's> {
         &self,
         scenario: &'t crate::scenario::graph::Scenario,
     ) -> FlightRun<'m, 't> {
+        self.copy_with(
+            self.executor.with_scenario(scenario),
+            self.flight.clone(),
+            self.samples_missing,
+        )
+    }
+
+    /// A copy without the samples recorded so far: a checkpoint, cheap to make
+    /// often. Before it is advanced, [`FlightRun::restore_samples`] gives it back
+    /// its samples from the run it was copied from.
+    pub fn checkpoint(&self) -> FlightRun<'m, 's> {
+        let flight = Flight {
+            vars: self.flight.vars.clone(),
+            rows: Vec::new(),
+        };
+        self.copy_with(self.executor.clone(), flight, self.flight.rows.len())
+    }
+
+    /// Gives a checkpoint of `later` back the samples it was made without
+    /// (`later` is the run it was copied from, advanced since, and spent).
+    pub fn restore_samples(&mut self, later: FlightRun<'_, '_>) {
+        let mut rows = later.flight.rows;
+        rows.truncate(self.samples_missing);
+        self.flight.rows = rows;
+        self.samples_missing = 0;
+    }
+
+    /// This run with `executor` and `flight` (its samples, `samples_missing` of
+    /// them left out).
+    fn copy_with<'t>(
+        &self,
+        executor: Executor<'t>,
+        flight: Flight,
+        samples_missing: usize,
+    ) -> FlightRun<'m, 't> {
         FlightRun {
             model: self.model,
             sim: self.sim.clone(),
-            executor: self.executor.with_scenario(scenario),
+            executor,
             schedule: self.schedule.clone(),
             failures: self.failures.clone(),
             u0: self.u0,
             initial: self.initial.clone(),
-            flight: self.flight.clone(),
-            samples_missing: self.samples_missing,
+            flight,
+            samples_missing,
             commands: self.commands,
             last: self.last,
             computed: self.computed,
@@ -497,47 +532,6 @@ impl<'m, 's> FlightRun<'m, 's> {
             ended: self.ended,
             started: Instant::now(),
         }
-    }
-
-    /// A copy without the samples recorded so far: a checkpoint, cheap to make
-    /// often. Before it is advanced, [`FlightRun::restore_samples`] gives it back
-    /// its samples from the run it was copied from.
-    pub fn checkpoint(&self) -> FlightRun<'m, 's> {
-        FlightRun {
-            model: self.model,
-            sim: self.sim.clone(),
-            executor: self.executor.clone(),
-            schedule: self.schedule.clone(),
-            failures: self.failures.clone(),
-            u0: self.u0,
-            initial: self.initial.clone(),
-            flight: Flight {
-                vars: self.flight.vars.clone(),
-                rows: Vec::new(),
-            },
-            samples_missing: self.flight.rows.len(),
-            commands: self.commands,
-            last: self.last,
-            computed: self.computed,
-            values: self.values,
-            sample_vars: self.sample_vars,
-            geodetic: self.geodetic,
-            every: self.every,
-            n_steps: self.n_steps,
-            step: self.step,
-            diverged: self.diverged.clone(),
-            ended: self.ended,
-            started: self.started,
-        }
-    }
-
-    /// Gives a checkpoint of `later` back the samples it was made without
-    /// (`later` is the run it was copied from, advanced since, and spent).
-    pub fn restore_samples(&mut self, later: FlightRun<'_, '_>) {
-        let mut rows = later.flight.rows;
-        rows.truncate(self.samples_missing);
-        self.flight.rows = rows;
-        self.samples_missing = 0;
     }
 
     /// Steps taken so far.

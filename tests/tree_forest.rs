@@ -437,18 +437,7 @@ fn engine_out_go_around_steeper_path_is_worse() {
 /// case and constraints (tree 9: Φ14 Δδe names S7's P2 "elevator → up").
 #[test]
 fn seed_forest_binds_every_tree() {
-    let forest = Forest::load(&seed_dir().join("forest.toml")).unwrap();
-    let config = CategoryConfig::load(forest.categories_path.as_ref().unwrap()).unwrap();
-    for plan in &forest.trees {
-        let case = Case::load(&plan.case_path).unwrap();
-        let path = plan
-            .constraints_path
-            .as_ref()
-            .unwrap_or(&forest.constraints_path);
-        let constraints = load_constraints(path).unwrap();
-        TreeRun::new(plan, &case, &constraints, &config)
-            .unwrap_or_else(|e| panic!("tree {}: {e}", plan.id));
-    }
+    assert_eq!(seed_tree_runs().len(), 9);
 }
 
 /// The first time `x` falls through `level` between two samples (the later one
@@ -622,16 +611,18 @@ fn heun_branches_grade_as_rk4_branches() {
 }
 
 /// Branches of `plan` whose values are among the first two of each of its first
-/// four factors and the first of the others: a sub-grid in which branches share
-/// prefixes at every factor's first read.
+/// four factors and of its last, and the first of the others: a sub-grid in
+/// which branches share prefixes at every factor's first read (and, in tree 7,
+/// fly as one flight: its last factor, P4's delay, is not read in 70 s).
 fn sub_grid(run: &TreeRun) -> Vec<recon::tree::Branch> {
+    let last = run.plan.factors.len() - 1;
     let firsts: Vec<Vec<f64>> = run
         .plan
         .factors
         .iter()
         .enumerate()
         .map(|(k, f)| {
-            let n = if k < 4 { 2 } else { 1 };
+            let n = if k < 4 || k == last { 2 } else { 1 };
             f.sweep.values_si.iter().take(n).copied().collect()
         })
         .collect();
@@ -661,7 +652,8 @@ fn seed_tree_runs() -> Vec<TreeRun> {
                 .as_ref()
                 .unwrap_or(&forest.constraints_path);
             let constraints = load_constraints(path).unwrap();
-            TreeRun::new(plan, &case, &constraints, &config).unwrap()
+            TreeRun::new(plan, &case, &constraints, &config)
+                .unwrap_or_else(|e| panic!("tree {}: {e}", plan.id))
         })
         .collect()
 }
@@ -734,4 +726,62 @@ fn shared_prefixes_give_every_branch_of_the_forest_its_own_flight() {
     for run in seed_tree_runs() {
         assert_shared_equals_alone(&run, &run.plan.branches());
     }
+}
+
+/// Checked against: each branch flown alone. With a given initial state (as a
+/// reconstruction's S0 has) the executor commands once at t = 0 to set the
+/// controls, and that command may already read factors: here the threshold of
+/// S4's decision point E9 (looked for from the start event on), which the
+/// shared run must then fix before the start; O9's goal is read at E9.
+#[test]
+fn shared_prefixes_with_a_given_initial_state() {
+    let dir = tmp("s4-state");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let aircraft = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/aircraft/commuter.toml");
+    let text = std::fs::read_to_string(seed_dir().join("s4-level-then-climb/case.toml"))
+        .unwrap()
+        .replace(
+            "aircraft = \"../../aircraft/commuter.toml\"",
+            &format!("aircraft = {:?}", aircraft.display().to_string()),
+        )
+        .replace(
+            "\nmode = \"trim\"\n",
+            "\nmode = \"state\"\npitch = \"1.5 deg\"\nalpha = \"1.5 deg\"\n",
+        )
+        .replace("gamma = \"0 deg\"\n", "");
+    let case_path = dir.join("case.toml");
+    std::fs::write(&case_path, text).unwrap();
+    let d = seed_dir();
+    let forest_text = format!(
+        r#"
+constraints = {:?}
+categories = {:?}
+[[trees]]
+id = "state"
+case = {:?}
+hypothesis = "t_dp x theta_g"
+duration_s = 45.0
+[[trees.factors]]
+id = "t_dp"
+element = "E9"
+attribute = "threshold"
+sweep = ["20 s", "30 s", "10 s"]
+[[trees.factors]]
+id = "theta_g"
+element = "O9"
+attribute = "goal"
+variable = "gamma"
+sweep = ["3 deg", "5 deg", "2 deg"]
+"#,
+        d.join("constraints-level-flight.toml")
+            .display()
+            .to_string(),
+        d.join("categories.toml").display().to_string(),
+        case_path.display().to_string(),
+    );
+    let run = first_tree_run(&Forest::parse(&dir.join("forest.toml"), &forest_text).unwrap());
+    let branches = run.plan.branches();
+    assert_eq!(branches.len(), 4);
+    assert_shared_equals_alone(&run, &branches);
 }

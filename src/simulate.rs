@@ -349,12 +349,11 @@ pub enum Advance {
 /// recorded so far, and the loop's own state, so that a run can be paused,
 /// copied, and continued under another scenario of the same structure
 /// ([`FlightRun::with_scenario`]: how a situational tree shares the prefix its
-/// branches fly alike, `crate::tree::grow`).
+/// branches fly alike, `crate::tree::share`).
 ///
 /// The order of work in one step: the schedule's command, the failures due, the
 /// executor's command (events, processes, pilot), the integration step, virtual
 /// freezing, and at each output sample the recording and the `end` check.
-#[derive(Clone)]
 pub struct FlightRun<'m, 's> {
     model: &'m Model,
     sim: Simulation<'m>,

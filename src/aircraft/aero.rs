@@ -367,7 +367,11 @@ impl TabledTerm {
 /// in one contiguous list, the terms of at most one input and a short inline
 /// table (CLα, CD0, the rain increments, a control's Mach table) in another, and
 /// the rest (larger tables, several factors) as terms.
-/// The sum is the same as the terms' sum up to the order of the additions.
+/// The sum is the same as the terms' sum up to the order of the additions: the
+/// linear and the tabled terms are summed in two separate sums (two chains of
+/// dependent additions instead of one), each with the terms of the lift
+/// coefficient (`cl`, `cl_squared`) last, so that a drag sum waits for the
+/// lift only at its end.
 #[derive(Debug, Clone, Default)]
 pub struct AxisTerms {
     terms: Vec<Term>,
@@ -394,6 +398,11 @@ impl AxisTerms {
                 },
             }
         }
+        // (stable sorts: the order of the others is kept)
+        let of_lift = |i: usize| i == AeroInput::Cl as usize || i == AeroInput::ClSquared as usize;
+        axis.linear.sort_by_key(|&(_, input)| of_lift(input));
+        axis.tabled
+            .sort_by_key(|t| t.factor.is_some_and(of_lift) || of_lift(t.arg));
         axis
     }
 
@@ -405,18 +414,19 @@ impl AxisTerms {
     /// Sum of the terms.
     #[inline]
     pub fn eval(&self, inputs: &[f64; N_AERO_INPUTS]) -> f64 {
-        let mut c = self.constant;
+        let mut linear = self.constant;
         for &(value, input) in &self.linear {
             // (the index is an input's, below N_AERO_INPUTS by construction)
-            c += value * inputs[input];
+            linear += value * inputs[input];
         }
+        let mut tabled = 0.0;
         for t in &self.tabled {
-            c += t.eval(inputs);
+            tabled += t.eval(inputs);
         }
         for t in &self.general {
-            c += t.eval(inputs);
+            tabled += t.eval(inputs);
         }
-        c
+        linear + tabled
     }
 }
 

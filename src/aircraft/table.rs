@@ -61,7 +61,9 @@ pub struct Table {
     dims: [usize; 3],
     /// Index of each argument's first breakpoint in `bps`.
     start: [usize; 3],
-    /// (n − 1) / (last − first) per argument: intervals per unit of the argument.
+    /// (n − 1) / (last − first) per argument: intervals per unit of the argument;
+    /// 0 for an unevenly spaced argument of at most [`SCAN_BREAKPOINTS`] breakpoints,
+    /// which [`Table::locate`] scans from its first interval instead of guessing.
     inv_span: [f64; 3],
     arity: usize,
 }
@@ -115,7 +117,7 @@ impl Table {
             start[k] = bps.len();
             if b.len() > 1 {
                 inv_span[k] = (b.len() - 1) as f64 / (b[b.len() - 1] - b[0]);
-                if !inv_span[k].is_finite() {
+                if !inv_span[k].is_finite() || (b.len() <= SCAN_BREAKPOINTS && !evenly_spaced(b)) {
                     inv_span[k] = 0.0;
                 }
             }
@@ -252,6 +254,19 @@ impl Table {
     }
 }
 
+/// Most breakpoints of an unevenly spaced argument that [`Table::locate`] scans
+/// from the first interval (a guess from the mean spacing would mostly miss).
+const SCAN_BREAKPOINTS: usize = 8;
+
+/// Whether every interval of `bps` is within 1e-9 of the mean interval (then the
+/// guess from the mean spacing finds the interval, up to rounding at a breakpoint).
+fn evenly_spaced(bps: &[f64]) -> bool {
+    let n = bps.len();
+    let mean = (bps[n - 1] - bps[0]) / (n - 1) as f64;
+    bps.windows(2)
+        .all(|w| ((w[1] - w[0]) - mean).abs() <= 1e-9 * mean.abs())
+}
+
 #[inline(always)]
 fn lerp(a: f64, b: f64, f: f64) -> f64 {
     a + (b - a) * f
@@ -273,7 +288,7 @@ fn locate(bps: &[f64], inv_span: f64, x: f64) -> (usize, f64) {
         return (n - 2, 1.0);
     }
     // here bps[0] < x < bps[n - 1]; the guess is in [0, n - 2]
-    let mut i = if n == 2 {
+    let mut i = if n == 2 || inv_span == 0.0 {
         0
     } else {
         // (through i32: the cheaper conversion; the product is in [0, n − 1])
@@ -303,7 +318,22 @@ mod tests {
     /// beyond the ends and at NaN. Exact: the same interval and the same fraction.
     #[test]
     fn locate_is_the_scan_it_replaces() {
-        let bps = vec![-3.0, -1.0, -0.5, 0.0, 0.1, 2.0, 7.5];
+        // seven uneven breakpoints (scanned from the first interval), twelve uneven
+        // (guessed and corrected) and nine even (guessed)
+        let uneven_12 = vec![
+            -3.0, -1.0, -0.5, 0.0, 0.1, 2.0, 2.5, 3.0, 4.5, 5.0, 7.0, 7.5,
+        ];
+        let even_9: Vec<f64> = (0..9).map(|k| -3.0 + 1.25 * f64::from(k)).collect();
+        for bps in [
+            vec![-3.0, -1.0, -0.5, 0.0, 0.1, 2.0, 7.5],
+            uneven_12,
+            even_9,
+        ] {
+            locate_matches_scan(bps);
+        }
+    }
+
+    fn locate_matches_scan(bps: Vec<f64>) {
         let n = bps.len();
         let t = Table::new_1d(bps.clone(), vec![0.0; n]).unwrap();
         let reference = |x: f64| {

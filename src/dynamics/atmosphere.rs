@@ -105,10 +105,13 @@ impl Atmosphere {
                 p11 * (-G0 * (hg - H_TROPOPAUSE_M) / (R_AIR * t11)).exp(),
             )
         };
+        // (the inverse of R·T is ready long before the pressure: the density waits
+        // for a product, not a division)
+        let inv_rt = 1.0 / (R_AIR * temperature_k);
         AirState {
             temperature_k,
             pressure_pa,
-            density_kg_m3: pressure_pa / (R_AIR * temperature_k),
+            density_kg_m3: pressure_pa * inv_rt,
             speed_of_sound_m_s: (GAMMA_AIR * R_AIR * temperature_k).sqrt(),
         }
     }

@@ -168,6 +168,14 @@ pub struct Model {
     pub mass: MassProperties,
     pub env: Environment,
     inertia_inv: Matrix3<f64>,
+    /// 1 / mass, 1/kg (the accelerations multiply by it).
+    inv_mass_1_kg: f64,
+    /// 1 / span, 1/m.
+    inv_span_1_m: f64,
+    /// 1 / the maximum flap, spoiler and airbrake deflections, 1/rad.
+    inv_flap_max: f64,
+    inv_spoiler_max: f64,
+    inv_airbrake_max: f64,
     arp_body: Vector3<f64>,
     engine_pos_body: [Vector3<f64>; MAX_ENGINES],
     n_engines: usize,
@@ -239,6 +247,10 @@ pub struct StatePart {
     pub vel_air_b: Vector3<f64>,
     pub tas: f64,
     pub v_safe: f64,
+    /// 1 / `v_safe`, 1/(m/s).
+    pub inv_v_safe: f64,
+    /// 1 / max(u_air² + w_air², 1 m²/s²): the denominator of dα/dt, inverted once.
+    pub inv_alpha_dot_den: f64,
     pub alpha: f64,
     pub beta: f64,
     pub qbar: f64,
@@ -252,20 +264,26 @@ pub struct StatePart {
 }
 
 /// Rotation body → NED of a quaternion (q0 scalar first; normalised here).
+///
+/// The products of the components are those of the normalised quaternion times
+/// |q|², so the matrix is the raw components' one divided by |q|²: one division
+/// and no square root (both on the model's longest chain of dependent operations).
 #[inline]
 pub fn ned_from_body(q: &[f64; 4]) -> Matrix3<f64> {
-    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-    let (q0, q1, q2, q3) = (q[0] / n, q[1] / n, q[2] / n, q[3] / n);
+    let (q0, q1, q2, q3) = (q[0], q[1], q[2], q[3]);
+    let (s0, s1, s2, s3) = (q0 * q0, q1 * q1, q2 * q2, q3 * q3);
+    let inv_n2 = 1.0 / (s0 + s1 + s2 + s3);
+    let two_inv_n2 = 2.0 * inv_n2;
     Matrix3::new(
-        q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3,
-        2.0 * (q1 * q2 - q0 * q3),
-        2.0 * (q1 * q3 + q0 * q2),
-        2.0 * (q1 * q2 + q0 * q3),
-        q0 * q0 - q1 * q1 + q2 * q2 - q3 * q3,
-        2.0 * (q2 * q3 - q0 * q1),
-        2.0 * (q1 * q3 - q0 * q2),
-        2.0 * (q2 * q3 + q0 * q1),
-        q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3,
+        (s0 + s1 - s2 - s3) * inv_n2,
+        (q1 * q2 - q0 * q3) * two_inv_n2,
+        (q1 * q3 + q0 * q2) * two_inv_n2,
+        (q1 * q2 + q0 * q3) * two_inv_n2,
+        (s0 - s1 + s2 - s3) * inv_n2,
+        (q2 * q3 - q0 * q1) * two_inv_n2,
+        (q1 * q3 - q0 * q2) * two_inv_n2,
+        (q2 * q3 + q0 * q1) * two_inv_n2,
+        (s0 - s1 - s2 + s3) * inv_n2,
     )
 }
 
@@ -328,6 +346,11 @@ impl Model {
                 && a.windmill_thrust_n == b.windmill_thrust_n;
         }
         Model {
+            inv_mass_1_kg: 1.0 / mass.mass_kg,
+            inv_span_1_m: 1.0 / aircraft.span_m,
+            inv_flap_max: 1.0 / aircraft.aero.flap_max_rad,
+            inv_spoiler_max: 1.0 / aircraft.aero.spoiler_max_rad,
+            inv_airbrake_max: 1.0 / aircraft.aero.airbrake_max_rad,
             tuning: Tuning::default(),
             same_tables_as_previous,
             thrust_args_shared: SharedThrustArgs::applies(&aircraft.engines[..n_engines]),
@@ -422,10 +445,14 @@ impl Model {
         // air data
         let tas = vel_air_b.norm();
         let v_safe = tas.max(1.0);
+        // the divisions by the airspeed as products with its inverse (one division)
+        let inv_v = 1.0 / v_safe;
         let alpha = vel_air_b.z.atan2(vel_air_b.x);
-        let beta = (vel_air_b.y / v_safe).clamp(-1.0, 1.0).asin();
+        let sb = (vel_air_b.y * inv_v).clamp(-1.0, 1.0);
+        let beta = sb.asin();
         let qbar = 0.5 * air.density_kg_m3 * tas * tas;
-        let mach = tas / air.speed_of_sound_m_s;
+        // (1/a is ready before the airspeed: the Mach number waits for a product)
+        let mach = tas * (1.0 / air.speed_of_sound_m_s);
         let hp = self
             .env
             .atmosphere
@@ -452,23 +479,25 @@ impl Model {
         inputs[AeroInput::Beta as usize] = beta;
         inputs[AeroInput::AbsBeta as usize] = beta.abs();
         inputs[AeroInput::Mach as usize] = mach;
-        inputs[AeroInput::PHat as usize] = omega_air.x * b / (2.0 * v_safe);
-        inputs[AeroInput::QHat as usize] = omega_air.y * c / (2.0 * v_safe);
-        inputs[AeroInput::RHat as usize] = omega_air.z * b / (2.0 * v_safe);
-        inputs[AeroInput::HeightOverSpan as usize] = (arp_height / b).max(0.0);
+        let half_inv_v = 0.5 * inv_v;
+        inputs[AeroInput::PHat as usize] = omega_air.x * b * half_inv_v;
+        inputs[AeroInput::QHat as usize] = omega_air.y * c * half_inv_v;
+        inputs[AeroInput::RHat as usize] = omega_air.z * b * half_inv_v;
+        inputs[AeroInput::HeightOverSpan as usize] = (arp_height * self.inv_span_1_m).max(0.0);
         inputs[AeroInput::Phi as usize] = r_nb[(2, 1)].atan2(r_nb[(2, 2)]);
 
         // wind → body rotation for aerodynamic forces (wind axes: -D, Y, -L); the sines
         // and cosines of α and β from the velocity components (no trigonometric calls)
+        let uw2 = vel_air_b.x * vel_air_b.x + vel_air_b.z * vel_air_b.z;
         let (sa, ca) = {
-            let uw = (vel_air_b.x * vel_air_b.x + vel_air_b.z * vel_air_b.z).sqrt();
+            let uw = uw2.sqrt();
             if uw > 0.0 {
-                (vel_air_b.z / uw, vel_air_b.x / uw)
+                let inv_uw = 1.0 / uw;
+                (vel_air_b.z * inv_uw, vel_air_b.x * inv_uw)
             } else {
                 (0.0, 1.0)
             }
         };
-        let sb = (vel_air_b.y / v_safe).clamp(-1.0, 1.0);
         let cb = (1.0 - sb * sb).sqrt();
         let body_from_wind = Matrix3::new(
             ca * cb,
@@ -497,6 +526,8 @@ impl Model {
             vel_air_b,
             tas,
             v_safe,
+            inv_v_safe: inv_v,
+            inv_alpha_dot_den: 1.0 / uw2.max(1.0),
             alpha,
             beta,
             qbar,
@@ -534,10 +565,10 @@ impl Model {
         let aero = &ac.aero;
         let mut inp = sp.inputs;
         inp[AeroInput::Flap as usize] = u.flap;
-        inp[AeroInput::FlapNorm as usize] = u.flap / aero.flap_max_rad;
+        inp[AeroInput::FlapNorm as usize] = u.flap * self.inv_flap_max;
         inp[AeroInput::Gear as usize] = u.gear;
-        inp[AeroInput::SpoilerNorm as usize] = u.spoiler / aero.spoiler_max_rad;
-        inp[AeroInput::AirbrakeNorm as usize] = u.airbrake / aero.airbrake_max_rad;
+        inp[AeroInput::SpoilerNorm as usize] = u.spoiler * self.inv_spoiler_max;
+        inp[AeroInput::AirbrakeNorm as usize] = u.airbrake * self.inv_airbrake_max;
         inp[AeroInput::Elevator as usize] = u.elevator;
         inp[AeroInput::AbsElevator as usize] = u.elevator.abs();
         inp[AeroInput::Aileron as usize] = u.aileron;
@@ -591,10 +622,11 @@ impl Model {
         let g = self.env.plane.gravity_m_s2(h_msl);
         // R_bn · (0, 0, g) without the products by zero: g times the third column of R_bn
         let gravity_b = Vector3::new(r_nb[(2, 0)] * g, r_nb[(2, 1)] * g, r_nb[(2, 2)] * g);
-        let mass = self.mass.mass_kg;
-        let vel_dot_of = |f_aero: &Vector3<f64>| {
-            (f_aero + f_thrust + f_gear) / mass + gravity_b - omega.cross(&vel_b)
-        };
+        let inv_mass = self.inv_mass_1_kg;
+        // (the force-free part first: it does not wait for the forces)
+        let gravity_coriolis = gravity_b - omega.cross(&vel_b);
+        let vel_dot_of =
+            |f_aero: &Vector3<f64>| (f_aero + f_thrust + f_gear) * inv_mass + gravity_coriolis;
         let mut vel_dot = vel_dot_of(&f_aero);
 
         // dα/dt from the rate of change of the air-relative velocity:
@@ -605,18 +637,21 @@ impl Model {
         } else {
             wind.time_rate_ned
         };
+        // (the wind's part first: it does not wait for the forces)
+        let wind_part = omega.cross(&wind_b) - r_bn * wind_dot_ned;
+        let inv_den = sp.inv_alpha_dot_den;
         let alpha_dot_of = |vd: &Vector3<f64>| {
-            let va_dot = vd + omega.cross(&wind_b) - r_bn * wind_dot_ned;
-            let den = (vel_air_b.x * vel_air_b.x + vel_air_b.z * vel_air_b.z).max(1.0);
-            (vel_air_b.x * va_dot.z - vel_air_b.z * va_dot.x) / den
+            let va_dot = vd + wind_part;
+            (vel_air_b.x * va_dot.z - vel_air_b.z * va_dot.x) * inv_den
         };
+        let c_half_inv_v = c * 0.5 * sp.inv_v_safe;
         let mut alpha_dot = alpha_dot_of(&vel_dot);
-        inp[AeroInput::AlphaDotHat as usize] = alpha_dot * c / (2.0 * v_safe);
+        inp[AeroInput::AlphaDotHat as usize] = alpha_dot * c_half_inv_v;
         if aero.forces_use_alpha_dot {
             f_aero = aero_force(&mut inp);
             vel_dot = vel_dot_of(&f_aero);
             alpha_dot = alpha_dot_of(&vel_dot);
-            inp[AeroInput::AlphaDotHat as usize] = alpha_dot * c / (2.0 * v_safe);
+            inp[AeroInput::AlphaDotHat as usize] = alpha_dot * c_half_inv_v;
         }
 
         // rotational dynamics
@@ -667,7 +702,7 @@ impl Model {
             self.state_outputs(sp, x, u, o, needed);
             // the variables of the forces (see `FORCE_OUTPUTS`)
             let nan = f64::NAN;
-            let specific_force = (f_aero + f_thrust + f_gear) / mass;
+            let specific_force = (f_aero + f_thrust + f_gear) / self.mass.mass_kg;
             let energy_rate = if needed.contains(Var::EnergyRate) {
                 -vel_ned.z + tas * vel_air_b.dot(&(vel_dot - r_bn * wind_dot_ned)) / (v_safe * g)
             } else {

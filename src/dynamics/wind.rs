@@ -308,14 +308,18 @@ impl WindField {
         pos_ned_m: &Vector3<f64>,
         gates: &[WindGate],
     ) -> WindSample {
-        // one uniform component (the common case): the loop's sum, written at once
-        if let [WindComponent::Uniform(v)] = self.components.as_slice() {
-            return WindSample {
-                velocity_ned: WindSample::CALM.velocity_ned + v,
-                gradient_ned: Matrix3::zeros(),
-                time_rate_ned: Vector3::zeros(),
-                path_rate_ned: Vector3::zeros(),
-            };
+        // calm or one uniform component (the common cases): the loop's sum, written at once
+        match self.components.as_slice() {
+            [] => return WindSample::CALM,
+            [WindComponent::Uniform(v)] => {
+                return WindSample {
+                    velocity_ned: WindSample::CALM.velocity_ned + v,
+                    gradient_ned: Matrix3::zeros(),
+                    time_rate_ned: Vector3::zeros(),
+                    path_rate_ned: Vector3::zeros(),
+                };
+            }
+            _ => {}
         }
         let mut out = WindSample::CALM;
         for c in &self.components {

@@ -6,8 +6,13 @@
 //! that replays, step by step, the control positions the scenario run commanded
 //! (captured beforehand), so that both
 //! fly the same takeoff and climb over the same ground contact and airborne phases.
-//! Both iterations build the model and the initial state (trim); the scenario run
-//! also records its 10 Hz flight and summary, which counts against it here.
+//! Both iterations build the model and the initial state (trim), and both record the
+//! flight the same way: the case's 10 Hz samples of its 37 variables through
+//! `simulate::Sampler` (recording is part of any simulation, a bare `recon simulate`
+//! writes its flight too), so the difference is the executor and the pilot; the
+//! scenario run also writes its summary (the ranges of the recorded variables) and its
+//! event and process log. The bench checks that the replay records the scenario run's
+//! flight sample for sample.
 //!
 //! Run: `cargo bench --bench scenario`; besides criterion's two timings it prints
 //! `scenario overhead: N %` from 20 interleaved pairs of runs (median of each).
@@ -22,9 +27,9 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use recon::aircraft::MAX_ENGINES;
 use recon::dynamics::Simulation;
-use recon::dynamics::model::{Controls, Outputs};
+use recon::dynamics::model::Controls;
 use recon::scenario::Case;
-use recon::simulate;
+use recon::simulate::{self, Flight, Sampler};
 use recon::vars::{Var, VarSet};
 use std::path::Path;
 use std::time::Instant;
@@ -74,18 +79,32 @@ fn captured_controls(case: &Case, u0: &Controls) -> Vec<Controls> {
     commands
 }
 
-/// The bare flight: model, initial state, then the captured controls step by step.
-/// Returns all variables at its end.
-fn bare_flight(case: &Case, commands: &[Controls]) -> Outputs {
+/// The bare flight: model, initial state, then the captured controls step by step,
+/// recorded as `simulate::run` records (the first sample before the first step, one
+/// every output interval, and the last state if the flight ends between two).
+fn bare_flight(case: &Case, commands: &[Controls]) -> Flight {
     let model = simulate::model_of(case);
     let (x0, u0, _) = simulate::initial_state(case, &model).expect("initial state");
     let mut sim = Simulation::new(&model, x0, u0, case.dt_s);
+    let sampler = Sampler::new(case, VarSet::EMPTY);
+    let mut flight = sampler.flight(case, commands.len() as u64);
+    let mut values = sim.outputs();
+    flight.push_sample(&values);
+    let mut steps = 0;
     for c in commands {
         if sim.step(c).is_err() {
-            break;
+            flight.push_sample(&sim.outputs());
+            return flight;
+        }
+        steps += 1;
+        if sampler.due(steps) {
+            sampler.sample(&mut sim, &mut values, &mut flight);
         }
     }
-    sim.outputs()
+    if steps > 0 && !sampler.due(steps) {
+        flight.push_sample(&sim.outputs());
+    }
+    flight
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -102,16 +121,32 @@ fn bench(c: &mut Criterion) {
     let (flight, summary, _) = simulate::run(&case).expect("S1 runs");
     let commands = captured_controls(&case, &u0);
     assert_eq!(commands.len() as u64, summary.steps, "one command per step");
-    // the replay flies the scenario's flight: same end point
-    let end = bare_flight(&case, &commands);
+    // the replay flies and records the scenario's flight
+    let bare = bare_flight(&case, &commands);
+    assert_eq!(bare.rows.len(), flight.rows.len(), "as many samples");
+    let differing = bare
+        .rows
+        .iter()
+        .zip(&flight.rows)
+        .filter(|(a, b)| a != b)
+        .count();
+    assert_eq!(
+        differing, 0,
+        "the replay records the scenario run's samples"
+    );
+    println!(
+        "bare replay: the scenario run's {} samples, bit for bit",
+        bare.rows.len()
+    );
     let last = flight.rows.last().expect("samples");
+    let bare_last = bare.rows.last().expect("samples");
     for v in [Var::RunwayX, Var::RadioAlt, Var::Ias] {
         let j = flight.vars.iter().position(|x| *x == v).expect("recorded");
         println!(
             "{}: scenario {:.3}, bare replay {:.3} (SI)",
             v.name(),
             last[j],
-            end[v as usize]
+            bare_last[j]
         );
     }
     match std::env::var("RECON_BENCH_ONLY").as_deref() {

@@ -29,6 +29,12 @@ pub struct Flight {
 }
 
 impl Flight {
+    /// Appends one sample: the recorded variables of `o`.
+    pub fn push_sample(&mut self, o: &Outputs) {
+        self.rows
+            .push(self.vars.iter().map(|v| o[*v as usize]).collect());
+    }
+
     /// The column of one variable, if recorded.
     pub fn column(&self, var: Var) -> Option<Vec<f64>> {
         let j = self.vars.iter().position(|v| *v == var)?;
@@ -124,6 +130,68 @@ fn observation_of(vars: VarSet) -> VarSet {
         vars.union(GEAR_OUTPUTS)
     } else {
         vars
+    }
+}
+
+/// The recording of a flight at the case's output rate, the one way every run records
+/// (the bare dynamics of `benches/scenario.rs` too): the variables a sample computes and
+/// the steps it is taken at. A sample after a step is an observation of the state just
+/// reached with the controls that flew the step ([`Simulation::observe_into_and_keep`]:
+/// the next step's first stage reuses it when its controls are the same).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sampler {
+    /// The recorded variables and those an `end` check reads, with what computing
+    /// them computes anyway ([`observation_of`]).
+    vars: VarSet,
+    geodetic: bool,
+    /// Integration steps between samples.
+    every: u64,
+}
+
+impl Sampler {
+    /// The sampling of `case`'s flight; `end_reads`: what an `end` check reads besides.
+    pub fn new(case: &Case, end_reads: VarSet) -> Sampler {
+        let vars = observation_of(
+            case.outputs
+                .iter()
+                .copied()
+                .collect::<VarSet>()
+                .union(end_reads),
+        );
+        Sampler {
+            vars,
+            geodetic: vars.intersects(VarSet::of(&[Var::Latitude, Var::Longitude])),
+            every: ((1.0 / (case.output_rate_hz * case.dt_s)).round() as u64).max(1),
+        }
+    }
+
+    /// The variables a sample computes exactly.
+    pub fn vars(&self) -> VarSet {
+        self.vars
+    }
+
+    /// Whether a sample is taken after step `step` (the first sample is the initial
+    /// state's, before step 1).
+    pub fn due(&self, step: u64) -> bool {
+        step.is_multiple_of(self.every)
+    }
+
+    /// An empty flight of `case`'s recorded variables, with room for `steps` steps' samples.
+    pub fn flight(&self, case: &Case, steps: u64) -> Flight {
+        Flight {
+            vars: case.outputs.clone(),
+            rows: Vec::with_capacity((steps / self.every + 1) as usize),
+        }
+    }
+
+    /// Takes a sample of `sim` now into `flight`; `values` holds the variables of
+    /// [`Sampler::vars`] afterwards.
+    pub fn sample(&self, sim: &mut Simulation<'_>, values: &mut Outputs, flight: &mut Flight) {
+        sim.observe_into_and_keep(self.vars, values);
+        if self.geodetic {
+            sim.model.add_geodetic(&sim.state, values);
+        }
+        flight.push_sample(values);
     }
 }
 
@@ -372,10 +440,7 @@ pub struct FlightRun<'m, 's> {
     /// at a recorded sample, and what the executor asked for.
     computed: VarSet,
     values: Outputs,
-    sample_vars: VarSet,
-    geodetic: bool,
-    /// Integration steps between output samples.
-    every: u64,
+    sampler: Sampler,
     n_steps: u64,
     /// Steps taken.
     step: u64,
@@ -401,12 +466,9 @@ impl<'m, 's> FlightRun<'m, 's> {
         let mut sim = Simulation::new(model, x0, u0, case.dt_s).with_integrator(case.integrator);
         let schedule = case.schedule.resolve(&u0);
         let executor = Executor::new(&case.scenario, case.dt_s);
-        let every = ((1.0 / (case.output_rate_hz * case.dt_s)).round() as u64).max(1);
+        let sampler = Sampler::new(case, end_reads);
         let n_steps = (case.duration_s / case.dt_s).round() as u64;
-        let mut flight = Flight {
-            vars: case.outputs.clone(),
-            rows: Vec::with_capacity((n_steps / every + 1) as usize),
-        };
+        let mut flight = sampler.flight(case, n_steps);
         if matches!(case.initial, InitialCondition::State { .. }) {
             // a given state: the controls stand where the scenario commands them at
             // t = 0 (e.g. a reconstruction's recorded controls), engines spooled to them
@@ -429,16 +491,7 @@ impl<'m, 's> FlightRun<'m, 's> {
                 .with_integrator(case.integrator);
         }
         let values = sim.outputs();
-        record(&values, &mut flight);
-        let sample_vars = observation_of(
-            flight
-                .vars
-                .iter()
-                .copied()
-                .collect::<VarSet>()
-                .union(end_reads),
-        );
-        let geodetic = sample_vars.intersects(VarSet::of(&[Var::Latitude, Var::Longitude]));
+        flight.push_sample(&values);
         let commands = [sim.controls; 2];
         Ok(FlightRun {
             model,
@@ -454,9 +507,7 @@ impl<'m, 's> FlightRun<'m, 's> {
             last: 0,
             computed: VarSet::ALL,
             values,
-            sample_vars,
-            geodetic,
-            every,
+            sampler,
             n_steps,
             step: 0,
             diverged: None,
@@ -522,9 +573,7 @@ impl<'m, 's> FlightRun<'m, 's> {
             last: self.last,
             computed: self.computed,
             values: self.values,
-            sample_vars: self.sample_vars,
-            geodetic: self.geodetic,
-            every: self.every,
+            sampler: self.sampler,
             n_steps: self.n_steps,
             step: self.step,
             diverged: self.diverged.clone(),
@@ -596,15 +645,15 @@ impl<'m, 's> FlightRun<'m, 's> {
                 return Advance::Watched { step };
             }
             if self.executor.stopped().is_some() {
-                if step > 1 && !(step - 1).is_multiple_of(self.every) {
-                    record(&self.sim.outputs(), &mut self.flight);
+                if step > 1 && !self.sampler.due(step - 1) {
+                    self.flight.push_sample(&self.sim.outputs());
                 }
                 self.ended = true;
                 break;
             }
             if let Err(e) = self.sim.step(command) {
                 self.values = self.sim.outputs();
-                record(&self.values, &mut self.flight);
+                self.flight.push_sample(&self.values);
                 self.diverged = Some(e);
                 self.ended = true;
                 break;
@@ -612,14 +661,10 @@ impl<'m, 's> FlightRun<'m, 's> {
             self.step = step;
             self.executor.freeze_states(&mut self.sim);
             // (what is not computed is stale: the executor reads only what it asks for)
-            if step.is_multiple_of(self.every) {
-                self.sim
-                    .observe_into_and_keep(self.sample_vars, &mut self.values);
-                if self.geodetic {
-                    model.add_geodetic(&self.sim.state, &mut self.values);
-                }
-                self.computed = self.sample_vars;
-                record(&self.values, &mut self.flight);
+            if self.sampler.due(step) {
+                self.sampler
+                    .sample(&mut self.sim, &mut self.values, &mut self.flight);
+                self.computed = self.sampler.vars();
                 if end(&self.values) {
                     self.ended = true;
                     break;
@@ -690,13 +735,6 @@ impl<'m, 's> FlightRun<'m, 's> {
         };
         (flight, summary, self.executor.log)
     }
-}
-
-/// Appends the recorded variables of `o` to `flight`.
-fn record(o: &Outputs, flight: &mut Flight) {
-    flight
-        .rows
-        .push(flight.vars.iter().map(|v| o[*v as usize]).collect());
 }
 
 /// Writes `flight.csv`, `events.csv`, `processes.csv` and `summary.json` into `dir`.

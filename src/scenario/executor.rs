@@ -131,8 +131,11 @@ pub struct Executor<'s> {
     stop: Option<(String, f64)>,
     /// A process opened, closed, froze or resumed since arbitration last ran.
     dirty: bool,
-    /// The controls of the processes that have opened (each once).
+    /// The controls of the processes that have opened (each once) that no active process
+    /// sets this step (those keep their last commanded value).
     taken_over: Vec<ControlId>,
+    /// Whether the scenario has W processes (else no command moves a wind gate).
+    has_wind: bool,
     /// A process changed state since the lists of what each step walks (`taken_over`,
     /// `active_others`, `active_observers`, `active_tasks`) were made.
     lists_stale: bool,
@@ -165,6 +168,10 @@ pub struct Executor<'s> {
     other_procs: Vec<usize>,
     /// The variables each event reads from the observation (criterion and memorised).
     event_reads: Vec<VarSet>,
+    /// The variables the events looked for read (those not recognised with their
+    /// precondition met), and whether an event has changed state since they were listed.
+    looked_for_reads: VarSet,
+    events_changed: bool,
 }
 
 impl<'s> Executor<'s> {
@@ -218,7 +225,13 @@ impl<'s> Executor<'s> {
             })
             .sum();
         Executor {
+            has_wind: scenario
+                .processes
+                .iter()
+                .any(|p| matches!(p.kind, Kind::Wind { .. })),
             event_reads,
+            looked_for_reads: VarSet::EMPTY,
+            events_changed: true,
             observer_procs: of_kind(|k| matches!(k, Kind::Observer(_))),
             task_procs: of_kind(|k| matches!(k, Kind::Task(_))),
             state_freeze_procs: of_kind(|k| matches!(k, Kind::Freeze(FreezeTarget::State(_)))),
@@ -271,6 +284,7 @@ impl<'s> Executor<'s> {
             stop: self.stop.clone(),
             dirty: self.dirty,
             taken_over: self.taken_over.clone(),
+            has_wind: self.has_wind,
             lists_stale: self.lists_stale,
             active_others: self.active_others.clone(),
             active_observers: self.active_observers.clone(),
@@ -285,6 +299,8 @@ impl<'s> Executor<'s> {
             state_freeze_procs: self.state_freeze_procs.clone(),
             other_procs: self.other_procs.clone(),
             event_reads: self.event_reads.clone(),
+            looked_for_reads: self.looked_for_reads,
+            events_changed: self.events_changed,
         }
     }
 
@@ -355,6 +371,15 @@ impl<'s> Executor<'s> {
     ) {
         let sc = self.scenario;
         let dt = 2.0 * self.half_step_s;
+        // 0. what the step reads, asked for at once: one observation of the state for
+        // the events looked for and the observers due together (each then reads its own)
+        if std::mem::take(&mut self.events_changed) {
+            self.looked_for_reads = self.events_reads();
+        }
+        let reads = self.step_reads(t);
+        if !reads.is_empty() {
+            obs.values_of(reads);
+        }
         // 1. events
         let mut recognized_now = false;
         let mut recognized_for_good = false;
@@ -376,6 +401,7 @@ impl<'s> Executor<'s> {
                 VarSet::EMPTY
             });
             let just = event::update(e, &mut self.events[i], t, o, pre, self.half_step_s);
+            self.events_changed |= self.events[i].state != st;
             recognized_for_good |= self.events[i].state == EventState::Recognized;
             if just {
                 recognized_now = true;
@@ -409,13 +435,17 @@ impl<'s> Executor<'s> {
         if self.lists_stale {
             self.make_lists(t, previous);
         }
-        // controls a process has taken over keep their last commanded value when it closes
+        // controls a process has taken over keep their last commanded value when it
+        // closes (or is frozen); those an active process sets below are not listed
         for c in &self.taken_over {
             c.set(cmd, c.get(previous));
         }
         cmd.rain = previous.rain;
         cmd.runway_mu = previous.runway_mu;
-        cmd.wind_gates = previous.wind_gates;
+        if self.has_wind {
+            // (without W processes every command's gates are the initial ones)
+            cmd.wind_gates = previous.wind_gates;
+        }
         let limits = &model.aircraft.controls;
         let mut yaw_damper = 0.0;
         for i in 0..self.active_others.len() {
@@ -657,6 +687,15 @@ impl<'s> Executor<'s> {
                 }
             }
         }
+        // an active process of those that drive controls (procedure, control history,
+        // control freeze, task) sets each of its controls at every step, over the held value
+        let procs = &self.procs;
+        self.taken_over.retain(|c| {
+            !sc.processes
+                .iter()
+                .zip(procs)
+                .any(|(p, run)| run.state() == ProcessState::Active && p.controls().contains(c))
+        });
         self.active_others.clear();
         for &k in &self.other_procs {
             let acts = match self.procs[k].state() {
@@ -713,6 +752,42 @@ impl<'s> Executor<'s> {
         self.lists_stale = false;
     }
 
+    /// The variables the events looked for read: those not recognised with their
+    /// precondition met (an event's state or precondition changes only when some
+    /// event changes state: listed anew then).
+    fn events_reads(&self) -> VarSet {
+        let sc = self.scenario;
+        let mut reads = VarSet::EMPTY;
+        for &i in &self.live_events {
+            if self.events[i].state == EventState::NotRecognized
+                && sc.events[i]
+                    .if_event
+                    .is_none_or(|j| self.events[j].happened())
+            {
+                reads = reads.union(self.event_reads[i]);
+            }
+        }
+        reads
+    }
+
+    /// The variables step 1 of [`Executor::command`] at `t` reads (the events looked for)
+    /// and those its observers due read, as far as the lists of the step are known
+    /// (after a change of state the observers that open ask for theirs when they observe).
+    #[inline]
+    fn step_reads(&self, t: f64) -> VarSet {
+        let mut reads = self.looked_for_reads;
+        let due_by = t + self.half_step_s;
+        if !self.lists_stale && due_by >= self.next_observation_s {
+            for a in &self.active_observers {
+                // what `ObserverRun::waits` says (a NaN time waits for nothing)
+                if !(due_by < a.next_s) {
+                    reads.insert(a.variable);
+                }
+            }
+        }
+        reads
+    }
+
     /// The active observers with an observation due at `t` observe (the variables of
     /// all of them asked for at once); the earliest next observation is kept.
     fn observe(&mut self, t: f64, obs: &mut impl Observation) {
@@ -720,10 +795,14 @@ impl<'s> Executor<'s> {
         let due_by = t + self.half_step_s;
         let mut due = VarSet::EMPTY;
         self.due_observers.clear();
+        // the earliest next observation: of those waiting here, of those due once observed
+        let mut next_s = f64::INFINITY;
         for (i, a) in self.active_observers.iter().enumerate() {
             // what `ObserverRun::waits` says (a NaN time waits for nothing)
             let waits = due_by < a.next_s;
-            if !waits {
+            if waits {
+                next_s = earliest(next_s, a.next_s);
+            } else {
                 due.insert(a.variable);
                 self.due_observers.push(i);
             }
@@ -745,13 +824,12 @@ impl<'s> Executor<'s> {
                         eo.observe(run, t, x, goal, self.half_step_s);
                     }
                 }
-                self.active_observers[i].next_s = self.procs[k].observers[j].next_observation_s();
+                let observed_next_s = self.procs[k].observers[j].next_observation_s();
+                self.active_observers[i].next_s = observed_next_s;
+                next_s = earliest(next_s, observed_next_s);
             }
         }
-        self.next_observation_s = self
-            .active_observers
-            .iter()
-            .fold(f64::INFINITY, |m, a| earliest(m, a.next_s));
+        self.next_observation_s = next_s;
     }
 
     /// The value of H process `h` now, if it is open.

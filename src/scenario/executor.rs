@@ -780,7 +780,8 @@ impl<'s> Executor<'s> {
         if !self.lists_stale && due_by >= self.next_observation_s {
             for a in &self.active_observers {
                 // what `ObserverRun::waits` says (a NaN time waits for nothing)
-                if !(due_by < a.next_s) {
+                let waits = due_by < a.next_s;
+                if !waits {
                     reads.insert(a.variable);
                 }
             }

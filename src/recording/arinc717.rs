@@ -709,7 +709,53 @@ struct Slot<'a> {
     calibration: SlotCalibration,
     word: u32,
     parts: std::ops::Range<usize>,
+    /// The common slot without the general decode (`None`: the general one).
+    plain: Option<PlainSlot>,
     dt_s: f64,
+}
+
+/// The common slot, decoded in a few operations without branches: one
+/// part, a BNR or discrete count (a signed BNR by sign extension), an
+/// identity or linear calibration, no superframe selection. The same
+/// numbers as the general path: the sign extension is its two's
+/// complement (`bits - 2^n` when the top bit is set), the identity is
+/// `1 · count + 0` (exact for an integer count).
+#[derive(Clone, Copy)]
+struct PlainSlot {
+    part: SlotPart,
+    /// `64 - total bits` for a signed BNR, else 0.
+    sign_shift: u32,
+    c0: f64,
+    c1: f64,
+}
+
+impl PlainSlot {
+    fn of(p: &Parameter, part: SlotPart, total_bits: u32) -> Option<PlainSlot> {
+        let (c0, c1) = match SlotCalibration::of(p) {
+            SlotCalibration::Identity => (0.0, 1.0),
+            SlotCalibration::Linear { c0, c1 } => (c0, c1),
+            SlotCalibration::General => return None,
+        };
+        let sign_shift = match p.encoding {
+            Encoding::Bnr if p.signed => 64u32.checked_sub(total_bits)?,
+            Encoding::Bnr | Encoding::Discrete => 0,
+            Encoding::Bcd => return None,
+        };
+        (p.superframe_frame.is_none() && (1..=16).contains(&total_bits)).then_some(PlainSlot {
+            part,
+            sign_shift,
+            c0,
+            c1,
+        })
+    }
+
+    /// The engineering value from the subframe's words.
+    fn eng(&self, words: &[u16]) -> f64 {
+        let word = words.get(self.part.word0).copied().unwrap_or(0);
+        let bits = u64::from((word >> self.part.shift) & self.part.mask);
+        let count = ((bits << self.sign_shift) as i64 >> self.sign_shift) as f64;
+        self.c1 * count + self.c0
+    }
 }
 
 /// A part resolved for one slot: zero-based word index, bit shift, width.
@@ -791,6 +837,10 @@ fn slot_tables<'a>(
                         mask: ((1u32 << (hi - lo + 1)) - 1) as u16,
                     });
                 }
+                let plain = match &parts[start..] {
+                    [one] => PlainSlot::of(param, *one, cp.total_bits),
+                    _ => None,
+                };
                 table.push(Slot {
                     param,
                     resolved: rc,
@@ -800,12 +850,38 @@ fn slot_tables<'a>(
                     calibration: SlotCalibration::of(param),
                     word: w,
                     parts: start..parts.len(),
+                    plain,
                     dt_s: f64::from(w - 1) / wps as f64,
                 });
             }
         }
     }
     (slots, parts)
+}
+
+/// One slot of parameter `p` with the single part `bits` (`[lsb, msb]`)
+/// decoded from `word` both ways, for the test that compares them:
+/// `(plain path, None when the slot is not a plain one; general path, None
+/// when the count is not valid BCD)`.
+#[doc(hidden)]
+pub fn decode_both_ways(p: &Parameter, bits: [u8; 2], word: u16) -> (Option<f64>, Option<f64>) {
+    let [lo, hi] = bits;
+    if check_bits(bits).is_err() {
+        return (None, None);
+    }
+    let width = hi - lo + 1;
+    let part = SlotPart {
+        word0: 0,
+        shift: lo - 1,
+        width,
+        mask: ((1u32 << width) - 1) as u16,
+    };
+    let total_bits = u32::from(width);
+    let plain = PlainSlot::of(p, part, total_bits).map(|s| s.eng(&[word]));
+    let general = p
+        .raw_count(u64::from((word >> part.shift) & part.mask), total_bits)
+        .map(|count| SlotCalibration::of(p).apply(p, count));
+    (plain, general)
 }
 
 /// Finds a lock: a sync word at `pos` and the next subframe's sync one subframe later.
@@ -1150,26 +1226,31 @@ pub fn import_reader<R: Read + Seek>(
         let table = slots.get(k).map_or(&[][..], Vec::as_slice);
         for slot in table {
             let p = slot.param;
-            if slot.superframe_frame.is_some() && slot.superframe_frame != current_counter {
-                continue;
-            }
-            let mut bits = 0u64;
-            for sp in slot_parts.get(slot.parts.clone()).unwrap_or(&[]) {
-                let word = words.get(sp.word0).copied().unwrap_or(0);
-                bits = (bits << sp.width) | u64::from((word >> sp.shift) & sp.mask);
-            }
             let w = slot.word;
-            let Some(count) = p.raw_count(bits, slot.total_bits) else {
-                warnings.push(
-                    frame_pos(idx, pos + (w as usize - 1) * stride, Some(w)),
-                    format!(
-                        "parameter '{}': 0x{bits:X} is not BCD; sample dropped",
-                        p.name
-                    ),
-                );
-                continue;
+            let eng = match &slot.plain {
+                Some(plain) => plain.eng(&words),
+                None => {
+                    if slot.superframe_frame.is_some() && slot.superframe_frame != current_counter {
+                        continue;
+                    }
+                    let mut bits = 0u64;
+                    for sp in slot_parts.get(slot.parts.clone()).unwrap_or(&[]) {
+                        let word = words.get(sp.word0).copied().unwrap_or(0);
+                        bits = (bits << sp.width) | u64::from((word >> sp.shift) & sp.mask);
+                    }
+                    let Some(count) = p.raw_count(bits, slot.total_bits) else {
+                        warnings.push(
+                            frame_pos(idx, pos + (w as usize - 1) * stride, Some(w)),
+                            format!(
+                                "parameter '{}': 0x{bits:X} is not BCD; sample dropped",
+                                p.name
+                            ),
+                        );
+                        continue;
+                    };
+                    slot.calibration.apply(p, count)
+                }
             };
-            let eng = slot.calibration.apply(p, count);
             if let Some([lo, hi]) = p.range
                 && !(lo..=hi).contains(&eng)
             {

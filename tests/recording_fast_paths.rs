@@ -1,40 +1,26 @@
 //! The importers' fast paths against their general paths (issue 4,
-//! "Speed"): the CSV cell's eight-bytes-at-once decimal against the
-//! byte-at-a-time one and `str::parse`, the ARINC 717 plain slot decode
-//! against the general one, on random and on exhaustive inputs.
+//! "Speed"): the CSV cell's decimal fast path (through `parse_f64`, which
+//! falls back to `str::parse`) against `str::parse` alone, and the ARINC 717
+//! plain slot decode against the general one, on random and on exhaustive
+//! inputs.
 
 use proptest::prelude::*;
 use recon::recording::arinc717::{Calibration, Encoding, Parameter, decode_both_ways};
-use recon::recording::csv::{fast_decimal_bytes, long_path_decimal, parse_f64};
+use recon::recording::csv::parse_f64;
 
-/// Both decimal paths and `str::parse` on `s`: the same bits, or `None`
-/// from the fast paths where `str::parse` is not plain (they decline, it
-/// decides).
+/// `parse_f64` gives `str::parse`'s bits (or both fail).
 fn check_decimal(s: &[u8]) {
-    let fast = fast_decimal_bytes(s);
-    let long = long_path_decimal(s);
-    assert_eq!(
-        fast.map(f64::to_bits),
-        long.map(f64::to_bits),
-        "{:?}",
-        String::from_utf8_lossy(s)
-    );
     if let Ok(text) = std::str::from_utf8(s) {
-        let std = text.parse::<f64>().ok();
-        if let Some(v) = fast {
-            assert_eq!(Some(v.to_bits()), std.map(f64::to_bits), "{text:?}");
-        }
-        // and what the importer uses: the fast path, else `str::parse`
         assert_eq!(
             parse_f64(text).map(f64::to_bits),
-            std.map(f64::to_bits),
+            text.parse::<f64>().ok().map(f64::to_bits),
             "{text:?}"
         );
     }
 }
 
 #[test]
-fn decimal_paths_agree_on_every_short_string() {
+fn decimal_fast_path_agrees_with_std_on_every_short_string() {
     // every string of up to 5 bytes over digits, point, signs, a space, 'e'
     let alphabet = b"0123456789.-+ e";
     let mut s = Vec::new();
@@ -54,45 +40,27 @@ fn decimal_paths_agree_on_every_short_string() {
     assert_eq!(n_checked, 813_616); // 1 + 15 + ... + 15^5
 }
 
-#[test]
-fn decimal_paths_agree_on_fdr_like_numbers() {
-    // the forms the bench's CSV holds, around the 8-byte limit of the fast path
-    for s in [
-        "45.75679",
-        "-45.7567",
-        "15.97129",
-        "123456.7",
-        "99999999",
-        "-9999999",
-        ".1234567",
-        "1234567.",
-        "0.998",
-        "-0.001",
-        "1860",
-        "100.00",
-        "12345678.9",
-        "-12345678",
-    ] {
-        check_decimal(s.as_bytes());
-        assert!(fast_decimal_bytes(s.as_bytes()).is_some(), "{s}");
-    }
-}
-
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(20_000))]
 
     #[test]
-    fn decimal_paths_agree_on_decimal_like_strings(s in "[+-]?[0-9]{0,10}[.]?[0-9]{0,10}") {
+    fn decimal_fast_path_agrees_with_std_on_decimal_like_strings(
+        s in "[+-]?[0-9]{0,12}[.]?[0-9]{0,12}",
+    ) {
         check_decimal(s.as_bytes());
     }
 
     #[test]
-    fn decimal_paths_agree_on_any_bytes(b in proptest::collection::vec(any::<u8>(), 0..12)) {
+    fn decimal_fast_path_agrees_with_std_on_any_bytes(
+        b in proptest::collection::vec(any::<u8>(), 0..12),
+    ) {
         check_decimal(&b);
     }
 
     #[test]
-    fn decimal_paths_agree_on_numbers_printed(v in any::<f64>(), decimals in 0usize..9) {
+    fn decimal_fast_path_agrees_with_std_on_printed_numbers(
+        v in any::<f64>(), decimals in 0usize..9,
+    ) {
         check_decimal(format!("{v:.decimals$}").as_bytes());
         check_decimal(format!("{v}").as_bytes());
     }

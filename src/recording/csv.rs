@@ -37,8 +37,7 @@ impl Importer for CsvImporter {
 
     fn import(&self, path: &Path, map: &RecorderMap) -> Result<Recording, ImportError> {
         let file = std::fs::File::open(path).map_err(|e| ImportError::io(path, e))?;
-        // unbuffered: the record reader reads blocks of 1 MiB itself
-        import_reader(file, path, map)
+        import_reader(std::io::BufReader::with_capacity(1 << 20, file), path, map)
     }
 }
 
@@ -164,110 +163,12 @@ pub fn parse_f64(s: &str) -> Option<f64> {
 /// The fast path of [`parse_f64`] on the cell's bytes: `Some` for a plain
 /// decimal it handles exactly, `None` for anything else (then `str::parse`
 /// decides, after the UTF-8 check).
-#[inline(always)]
 fn fast_decimal(b: &[u8]) -> Option<f64> {
-    signed_decimal(b, |digits| {
-        if digits.len() <= 8 {
-            eight_digits(digits)
-        } else {
-            long_digits(digits)
-        }
-    })
-}
-
-/// A sign, then `digits[.digits]` read by `unsigned` into `(mantissa,
-/// number of digits, digits after the point)`, exactly: `m / 10^k` with
-/// both exact.
-#[inline(always)]
-fn signed_decimal(
-    b: &[u8],
-    unsigned: impl Fn(&[u8]) -> Option<(u64, usize, usize)>,
-) -> Option<f64> {
     let (neg, digits) = match b {
         [b'-', rest @ ..] => (true, rest),
         [b'+', rest @ ..] => (false, rest),
         _ => (false, b),
     };
-    let (m, n_digits, decimals) = unsigned(digits)?;
-    // exactness needs m <= 2^53
-    if n_digits == 0 || n_digits > 19 || m > (1u64 << 53) || decimals >= POW10.len() {
-        return None;
-    }
-    let v = m as f64 / POW10[decimals];
-    Some(if neg { -v } else { v })
-}
-
-/// `digits[.digits]` of at most 8 bytes, all at once in one `u64` (SWAR):
-/// the bytes right-aligned behind `'0'`s (leading zeros change no value),
-/// the point (at most one, found exactly as in `split_fields`) taken out by
-/// moving the bytes before it up one place, then the eight-digit check and
-/// conversion of Lemire's fast_float (three multiplications).
-/// `(mantissa, number of digits, digits after the point)`, as [`long_digits`].
-#[inline(always)]
-fn eight_digits(digits: &[u8]) -> Option<(u64, usize, usize)> {
-    const LOW7: u64 = 0x7f7f_7f7f_7f7f_7f7f;
-    const HIGH: u64 = 0x8080_8080_8080_8080;
-    const POINTS: u64 = 0x2e2e_2e2e_2e2e_2e2e;
-    const ZEROS: u64 = 0x3030_3030_3030_3030;
-    let len = digits.len();
-    if len == 0 || len > 8 {
-        return None;
-    }
-    // the bytes in order from the lowest, by two loads of at most four
-    // bytes each (overlapping; the same bytes where they do), no copy loop
-    let raw = match (digits.first_chunk::<4>(), digits.last_chunk::<4>()) {
-        (Some(lo), Some(hi)) => {
-            u64::from(u32::from_le_bytes(*lo))
-                | u64::from(u32::from_le_bytes(*hi)) << (8 * (len - 4))
-        }
-        _ => {
-            let byte = |i: usize| u64::from(digits.get(i).copied().unwrap_or(0)) << (8 * i);
-            byte(0) | byte(len / 2) | byte(len - 1)
-        }
-    };
-    // the first character in the lowest byte of eight, '0's below it
-    let x = raw << (8 * (8 - len)) | ZEROS.checked_shr(8 * len as u32).unwrap_or(0);
-    let p = x ^ POINTS;
-    let points = !(((p & LOW7) + LOW7) | p) & HIGH;
-    let (y, n_digits, decimals) = if points == 0 {
-        (x, len, 0)
-    } else if points & (points - 1) == 0 {
-        let at = points.trailing_zeros() / 8; // byte index, 0..=7
-        let before = x & ((1u64 << (8 * at)) - 1);
-        let after = x & u64::MAX.checked_shl(8 * (at + 1)).unwrap_or(0);
-        (
-            after | (before << 8) | u64::from(b'0'),
-            len - 1,
-            7 - at as usize,
-        )
-    } else {
-        return None;
-    };
-    // every byte in '0'..='9' (a carry out of a byte above 0xf9 leaves that
-    // byte's high nibble at 0xf, which fails the test anyway)
-    const NIBBLES: u64 = 0xf0f0_f0f0_f0f0_f0f0;
-    if (y & NIBBLES) | ((y.wrapping_add(0x0606_0606_0606_0606) & NIBBLES) >> 4)
-        != 0x3333_3333_3333_3333
-    {
-        return None;
-    }
-    let v = y.wrapping_sub(0x3030_3030_3030_3030);
-    let v = v.wrapping_mul(10).wrapping_add(v >> 8);
-    let mask = 0x0000_00ff_0000_00ff;
-    let mul1 = 0x000f_4240_0000_0064; // 100 + (1_000_000 << 32)
-    let mul2 = 0x0000_2710_0000_0001; // 1 + (10_000 << 32)
-    let m = ((v & mask)
-        .wrapping_mul(mul1)
-        .wrapping_add(((v >> 16) & mask).wrapping_mul(mul2))
-        >> 32)
-        & 0xffff_ffff;
-    Some((m, n_digits, decimals))
-}
-
-/// `digits[.digits]` of any length (at most 20 bytes, else `None`), a byte at
-/// a time: `(mantissa, number of digits, digits after the point)`; the
-/// mantissa wraps past 19 digits, which the caller rejects.
-fn long_digits(digits: &[u8]) -> Option<(u64, usize, usize)> {
     // at most 19 digits (no u64 overflow) and one point
     if digits.len() > 20 {
         return None;
@@ -284,72 +185,20 @@ fn long_digits(digits: &[u8]) -> Option<(u64, usize, usize)> {
             return None;
         }
     }
-    Some(match point {
-        Some(i) => (m, digits.len() - 1, digits.len() - 1 - i),
-        None => (m, digits.len(), 0),
-    })
-}
-
-/// The byte-at-a-time path alone, for the tests that compare both paths.
-#[doc(hidden)]
-pub fn long_path_decimal(b: &[u8]) -> Option<f64> {
-    signed_decimal(b, long_digits)
-}
-
-/// [`fast_decimal`], public for the property test against `str::parse` and
-/// [`long_path_decimal`].
-#[doc(hidden)]
-pub fn fast_decimal_bytes(b: &[u8]) -> Option<f64> {
-    fast_decimal(b)
+    let (n_digits, decimals) = match point {
+        Some(i) => (digits.len() - 1, digits.len() - 1 - i),
+        None => (digits.len(), 0),
+    };
+    // exactness needs m <= 2^53
+    if n_digits == 0 || n_digits > 19 || m > (1u64 << 53) || decimals >= POW10.len() {
+        return None;
+    }
+    let v = m as f64 / POW10[decimals];
+    Some(if neg { -v } else { v })
 }
 
 fn trim(b: &[u8]) -> &[u8] {
     b.trim_ascii()
-}
-
-/// A mapped cell that is not a plain decimal (or a discrete's): a state
-/// label, any number `str::parse` reads, else a warning (row, column, what
-/// was expected) and `None` (the cell is skipped).
-fn other_cell(
-    cell: &[u8],
-    rc: &ResolvedChannel,
-    row: u64,
-    col: usize,
-    warnings: &mut Warnings,
-) -> Option<f64> {
-    let at = || Position::Row {
-        row,
-        column: Some(col + 1),
-        name: rc.spec.source.clone(),
-    };
-    let Ok(text) = std::str::from_utf8(cell) else {
-        warnings.push(
-            at(),
-            "expected a number, found bytes that are not UTF-8; cell skipped",
-        );
-        return None;
-    };
-    let value = if rc.is_discrete() {
-        rc.state_si(text)
-            .or_else(|| parse_f64(text).map(|v| rc.to_si(v)))
-    } else {
-        parse_f64(text).filter(|v| !v.is_nan()).map(|v| rc.to_si(v))
-    };
-    if value.is_none() {
-        let expected = match &rc.spec.states {
-            Some(st) => format!(
-                "one of the states {}",
-                st.keys().cloned().collect::<Vec<_>>().join("/")
-            ),
-            None => format!("a number in {}", rc.spec.unit),
-        };
-        let shown: String = text.chars().take(40).collect();
-        warnings.push(
-            at(),
-            format!("expected {expected}, found '{shown}'; cell skipped"),
-        );
-    }
-    value
 }
 
 /// Reads CSV text from any reader (the file is named `path` in messages).
@@ -384,8 +233,8 @@ pub fn import_reader<R: Read>(
 
     let mut warnings = Warnings::new(path);
     let mut header: Option<Vec<String>> = None;
-    // (column, index into `resolved`/`channels`, whether a discrete)
-    let mut mapped: Vec<(usize, usize, bool)> = Vec::new();
+    // (column, index into `resolved`/`channels`)
+    let mut mapped: Vec<(usize, usize)> = Vec::new();
     let mut channels: Vec<Channel> = resolved.iter().map(ResolvedChannel::new_channel).collect();
     let mut time_col = 0usize;
     let mut tp = TimeParser {
@@ -496,7 +345,7 @@ pub fn import_reader<R: Read>(
             for (k, rc) in resolved.iter().enumerate() {
                 let Some(src) = &rc.spec.source else { continue };
                 match find(src) {
-                    Some(col) => mapped.push((col, k, rc.is_discrete())),
+                    Some(col) => mapped.push((col, k)),
                     None => warnings.push(
                         Position::Row {
                             row,
@@ -514,7 +363,7 @@ pub fn import_reader<R: Read>(
             continue;
         }
         if row == units_row {
-            for &(col, k, _) in &mapped {
+            for &(col, k) in &mapped {
                 let cell = String::from_utf8_lossy(record.get(col).map(trim).unwrap_or(b""));
                 let rc = &resolved[k];
                 if cell.is_empty() || cell.eq_ignore_ascii_case("discrete") {
@@ -620,31 +469,73 @@ pub fn import_reader<R: Read>(
         if prev_time.is_none_or(|p| t > p) {
             prev_time = Some(t);
         }
-        for &(col, k, discrete) in &mapped {
+        for &(col, k) in &mapped {
             let Some(raw) = record.get(col) else { continue };
-            if raw.is_empty() {
-                continue;
-            }
             let cell = trim(raw);
             if cell.is_empty() {
                 continue;
             }
             let rc = &resolved[k];
-            let value =
-                if !opts.missing.is_empty() && opts.missing.iter().any(|m| m.as_bytes() == cell) {
-                    f64::NAN
-                } else if !discrete && let Some(v) = fast_decimal(cell) {
-                    // the common cell: a plain decimal number
-                    rc.to_si(v)
-                } else {
-                    match other_cell(cell, rc, row, col, &mut warnings) {
-                        Some(v) => v,
-                        None => continue,
-                    }
-                };
-            let c = &mut channels[k];
-            c.times.push(t);
-            c.values.push(value);
+            if opts.missing.iter().any(|m| m.as_bytes() == cell) {
+                let c = &mut channels[k];
+                c.times.push(t);
+                c.values.push(f64::NAN);
+                continue;
+            }
+            // the common cell: a plain decimal number
+            if !rc.is_discrete()
+                && let Some(v) = fast_decimal(cell)
+            {
+                let c = &mut channels[k];
+                c.times.push(t);
+                c.values.push(rc.to_si(v));
+                continue;
+            }
+            let text = match std::str::from_utf8(cell) {
+                Ok(s) => s,
+                Err(_) => {
+                    warnings.push(
+                        Position::Row {
+                            row,
+                            column: Some(col + 1),
+                            name: rc.spec.source.clone(),
+                        },
+                        "expected a number, found bytes that are not UTF-8; cell skipped",
+                    );
+                    continue;
+                }
+            };
+            let value = if rc.is_discrete() {
+                rc.state_si(text)
+                    .or_else(|| parse_f64(text).map(|v| rc.to_si(v)))
+            } else {
+                parse_f64(text).filter(|v| !v.is_nan()).map(|v| rc.to_si(v))
+            };
+            match value {
+                Some(v) => {
+                    let c = &mut channels[k];
+                    c.times.push(t);
+                    c.values.push(v);
+                }
+                None => {
+                    let expected = match &rc.spec.states {
+                        Some(st) => format!(
+                            "one of the states {}",
+                            st.keys().cloned().collect::<Vec<_>>().join("/")
+                        ),
+                        None => format!("a number in {}", rc.spec.unit),
+                    };
+                    let shown: String = text.chars().take(40).collect();
+                    warnings.push(
+                        Position::Row {
+                            row,
+                            column: Some(col + 1),
+                            name: rc.spec.source.clone(),
+                        },
+                        format!("expected {expected}, found '{shown}'; cell skipped"),
+                    );
+                }
+            }
         }
     }
     if header.is_none() {

@@ -1100,8 +1100,7 @@ pub fn import_reader<R: Read + Seek>(
         }
     }
     for (c, n) in channels.iter_mut().zip(expected) {
-        c.times.reserve(n);
-        c.values.reserve(n);
+        c.reserve_samples(n);
     }
     // subframe index (from the start of the first frame) of a stream position
     let mut origin = first as f64 - (k0 * sub_bits) as f64;

@@ -207,6 +207,19 @@ pub struct Gap {
 }
 
 impl Channel {
+    /// Reserves room for `n` more samples. On Linux a reservation of several
+    /// MiB is also marked for transparent huge pages (`madvise`, where the
+    /// system allows them: `/sys/kernel/mm/transparent_hugepage/enabled`), so
+    /// the first writes into it fault in 2 MiB pages instead of 4 KiB ones:
+    /// the page faults of a 300 MB ARINC 717 file's 1.4 GB of samples were a
+    /// third of its import's CPU time.
+    pub fn reserve_samples(&mut self, n: usize) {
+        self.times.reserve(n);
+        self.values.reserve(n);
+        advise_huge_pages(&self.times);
+        advise_huge_pages(&self.values);
+    }
+
     /// An empty channel.
     pub fn new(name: &str, source: &str, var: Option<Var>, unit: Unit) -> Channel {
         Channel {
@@ -801,10 +814,78 @@ pub fn format_number(v: f64) -> String {
     }
 }
 
+/// Marks the whole 2 MiB pages inside `v`'s allocation for transparent huge
+/// pages (a hint: contents and behaviour are unchanged; an error is ignored).
+#[cfg(target_os = "linux")]
+fn advise_huge_pages(v: &Vec<f64>) {
+    const HUGE_PAGE_BYTES: usize = 2 << 20;
+    let start = v.as_ptr() as usize;
+    let end = start + v.capacity() * std::mem::size_of::<f64>();
+    let first = start.next_multiple_of(HUGE_PAGE_BYTES);
+    if end >= first + HUGE_PAGE_BYTES {
+        let len = (end - first) / HUGE_PAGE_BYTES * HUGE_PAGE_BYTES;
+        // SAFETY: [first, first + len) lies inside the vector's own allocation,
+        // and MADV_HUGEPAGE changes neither its contents nor its mapping, only
+        // how the kernel backs it.
+        unsafe {
+            libc::madvise(first as *mut libc::c_void, len, libc::MADV_HUGEPAGE);
+        }
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn advise_huge_pages(_v: &Vec<f64>) {}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::units::unit;
+
+    /// The kernel's own account of the mapping that holds `addr`: its
+    /// `VmFlags` line in /proc/self/smaps ("hg" = MADV_HUGEPAGE).
+    #[cfg(target_os = "linux")]
+    fn vm_flags_at(addr: usize) -> Option<String> {
+        let smaps = std::fs::read_to_string("/proc/self/smaps").ok()?;
+        let mut inside = false;
+        for line in smaps.lines() {
+            let range = line.split_whitespace().next().unwrap_or("");
+            if let Some((a, b)) = range.split_once('-')
+                && let (Ok(a), Ok(b)) = (usize::from_str_radix(a, 16), usize::from_str_radix(b, 16))
+            {
+                inside = (a..b).contains(&addr);
+                continue;
+            }
+            if inside && let Some(flags) = line.strip_prefix("VmFlags:") {
+                return Some(flags.trim().to_string());
+            }
+        }
+        None
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn large_sample_reservations_are_marked_for_huge_pages() {
+        if !std::path::Path::new("/sys/kernel/mm/transparent_hugepage/enabled").exists() {
+            eprintln!("no transparent huge pages on this kernel: skipped");
+            return;
+        }
+        let mut c = Channel::new("x", "X", None, unit("m").unwrap());
+        // 8 Mi samples: 64 MiB a vector, whole 2 MiB pages inside each
+        c.reserve_samples(8 << 20);
+        assert!(c.times.capacity() >= 8 << 20 && c.values.capacity() >= 8 << 20);
+        for v in [&c.times, &c.values] {
+            let middle = v.as_ptr() as usize + v.capacity() * 4;
+            let flags = vm_flags_at(middle).expect("the vector's mapping in smaps");
+            assert!(
+                flags.split_whitespace().any(|f| f == "hg"),
+                "VmFlags {flags}"
+            );
+        }
+        // a small reservation is left alone (no whole huge page inside it)
+        let mut small = Channel::new("y", "Y", None, unit("m").unwrap());
+        small.reserve_samples(1000);
+        assert!(small.times.capacity() >= 1000);
+    }
 
     fn ch(times: &[f64], values: &[f64], interp: Interpolation) -> Channel {
         let mut c = Channel::new("x", "X", None, unit("m").unwrap());

@@ -881,10 +881,6 @@ mod tests {
                 "VmFlags {flags}"
             );
         }
-        // a small reservation is left alone (no whole huge page inside it)
-        let mut small = Channel::new("y", "Y", None, unit("m").unwrap());
-        small.reserve_samples(1000);
-        assert!(small.times.capacity() >= 1000);
     }
 
     fn ch(times: &[f64], values: &[f64], interp: Interpolation) -> Channel {

@@ -1,9 +1,12 @@
 //! Speed of the 6-DOF model: one step of the commuter at 100 Hz with each
-//! integration method (Heun, the default: two derivative evaluations; RK4:
-//! four), one evaluation, and the real-time factor that follows.
+//! integration method (AB2, the default: one derivative evaluation a step in
+//! the air; Heun: two; RK4: four), one evaluation, and the real-time factor
+//! that follows.
+//!
+//! The flight: level at 461 m above the runway, controls held (AB2 steps once started).
 //!
 //! Run: `cargo bench --bench dynamics`. The real-time factors are printed as
-//! `real-time factor (heun): N x` (simulated seconds per wall second, one core).
+//! `real-time factor (ab2): N x` (simulated seconds per wall second, one core).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use recon::aircraft::Aircraft;
@@ -49,16 +52,19 @@ fn bench(c: &mut Criterion) {
         engine_running: [true, true, false, false],
         ..Controls::default()
     };
-    let mut req = TrimRequest::level(51.44, 567.0, config);
-    req.gamma_rad = -3f64.to_radians();
+    // level flight at 567 m (461 m above the runway): it stays in the air for the
+    // whole 600 s of the long run (a 3° descent from there reached the runway after
+    // 171 s and slid on it, where every method takes Heun's steps)
+    let req = TrimRequest::level(51.44, 567.0, config);
     let trim = trim_airborne(&model, &req).expect("trim");
-    for integrator in [Integrator::Heun, Integrator::Rk4] {
+    for integrator in [Integrator::Ab2, Integrator::Heun, Integrator::Rk4] {
         let fresh =
             || Simulation::new(&model, trim.state, trim.controls, 0.01).with_integrator(integrator);
         c.bench_function(&format!("{}_step_100hz", integrator.name()), |b| {
+            // a fresh run every 60 s of flight, so every method times the same phase
             let mut sim = fresh();
             b.iter(|| {
-                if sim.step(black_box(&trim.controls)).is_err() {
+                if sim.step(black_box(&trim.controls)).is_err() || sim.steps() >= 6_000 {
                     sim = fresh();
                 }
             })
@@ -76,7 +82,7 @@ fn bench(c: &mut Criterion) {
         })
     });
     // one long run each: 600 s of flight, reported as a real-time factor
-    for integrator in [Integrator::Heun, Integrator::Rk4] {
+    for integrator in [Integrator::Ab2, Integrator::Heun, Integrator::Rk4] {
         let started = Instant::now();
         let mut sim =
             Simulation::new(&model, trim.state, trim.controls, 0.01).with_integrator(integrator);

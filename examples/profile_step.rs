@@ -1,5 +1,5 @@
 //! Runs 20 s of the commuter at 100 Hz (2000 RK4 steps; `STEPS` sets the count,
-//! `INTEGRATOR=heun` the method): a fixed workload for instruction-count
+//! `INTEGRATOR=heun` or `INTEGRATOR=ab2` the method): a fixed workload for instruction-count
 //! profiling, e.g. `valgrind --tool=callgrind target/release/examples/profile_step`.
 use recon::aircraft::Aircraft;
 use recon::dynamics::atmosphere::Atmosphere;
@@ -36,6 +36,7 @@ fn main() {
     let trim = trim_airborne(&model, &req).expect("trim");
     let integrator = match std::env::var("INTEGRATOR").as_deref() {
         Ok("heun") => Integrator::Heun,
+        Ok("ab2") => Integrator::Ab2,
         _ => Integrator::Rk4,
     };
     let mut sim =

@@ -11,6 +11,32 @@
 //! safety spectra, categories and windows. Each module implements one concept
 //! and says which seed section it follows.
 
+/// Writes to standard output like `print!`, but a reader that has gone (`recon … |
+/// head`, a closed pipe) is not a failure: the job goes on and writes its files.
+/// Another write error is reported on standard error, once per write.
+#[macro_export]
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        if let Err(e) = write!(std::io::stdout().lock(), $($arg)*)
+            && e.kind() != std::io::ErrorKind::BrokenPipe
+        {
+            eprintln!("warning: standard output: {e}");
+        }
+    }};
+}
+
+/// [`say!`] with a newline, like `println!`.
+#[macro_export]
+macro_rules! sayln {
+    () => {
+        $crate::say!("\n")
+    };
+    ($($arg:tt)*) => {
+        $crate::say!("{}\n", format_args!($($arg)*))
+    };
+}
+
 pub mod aircraft;
 pub mod dynamics;
 pub mod files;

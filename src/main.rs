@@ -56,8 +56,9 @@ enum Command {
         /// Override the integration step, s (e.g. 0.001 for a reference run)
         #[arg(long)]
         dt: Option<f64>,
-        /// Override the integration method: rk4 (four model evaluations a step)
-        /// or heun (second order, two evaluations: about twice as fast)
+        /// Override the integration method: ab2 (the default: second-order
+        /// Adams–Bashforth, one model evaluation a step clear of the runway, Heun's
+        /// step near it), heun (second order, two evaluations) or rk4 (four)
         #[arg(long, value_enum)]
         integrator: Option<recon::dynamics::Integrator>,
     },
@@ -180,7 +181,7 @@ fn simulate_cmd(
         .with_context(|| format!("writing {}", dir.display()))?;
     let rrd = dir.join(format!("{}.rrd", case.name));
     recon::playback::write_simulation(&rrd, &case, &flight, &log)?;
-    println!(
+    recon::sayln!(
         "{}: {:.1} s simulated in {:.3} s wall ({:.0}x real time), {} samples -> {}",
         case.name,
         summary.simulated_s,
@@ -189,14 +190,14 @@ fn simulate_cmd(
         flight.rows.len(),
         dir.display()
     );
-    println!("  playback: rerun {}", rrd.display());
+    recon::sayln!("  playback: rerun {}", rrd.display());
     for r in &log.events {
-        println!("  {:>8.2} s  {:<5} {}", r.time_s, r.event, r.name);
+        recon::sayln!("  {:>8.2} s  {:<5} {}", r.time_s, r.event, r.name);
     }
     match &summary.status {
         RunStatus::Completed => Ok(0),
         RunStatus::Stopped { event, time_s } => {
-            println!("stopped at {event} ({time_s:.2} s)");
+            recon::sayln!("stopped at {event} ({time_s:.2} s)");
             Ok(0)
         }
         RunStatus::TimeLimit {
@@ -224,38 +225,54 @@ fn fit_cmd(path: &Path, out: Option<PathBuf>, no_report: bool) -> anyhow::Result
     let rrd = dir.join(format!("{}.rrd", case.name));
     recon::playback::write_fit(&rrd, &case, &outcome)?;
     let r = &outcome.report;
-    println!(
+    recon::sayln!(
         "{}: {} unknowns, {} residuals, {} iterations ({}), {:.1} s",
-        case.name, r.parameters, r.residuals, r.iterations, r.termination, r.wall_time_s
+        case.name,
+        r.parameters,
+        r.residuals,
+        r.iterations,
+        r.termination,
+        r.wall_time_s
     );
     if let Some(f) = &r.first_stage {
-        println!(
+        recon::sayln!(
             "  first stage: {}, {} iterations ({}): remainder {:.2} -> {:.2} m/s RMS",
-            f.solver, f.iterations, f.termination, f.rms_before_m_s, f.rms_after_m_s
+            f.solver,
+            f.iterations,
+            f.termination,
+            f.rms_before_m_s,
+            f.rms_after_m_s
         );
     }
-    println!(
+    recon::sayln!(
         "  {:<18} {:>8} {:>12} {:>12}",
-        "channel", "sigma", "rms before", "rms after"
+        "channel",
+        "sigma",
+        "rms before",
+        "rms after"
     );
     for c in &r.channels {
-        println!(
+        recon::sayln!(
             "  {:<18} {:>8.3} {:>12.3} {:>12.3}  {}",
-            c.channel, c.sigma, c.rms_before, c.rms_after, c.unit
+            c.channel,
+            c.sigma,
+            c.rms_before,
+            c.rms_after,
+            c.unit
         );
     }
     for t in &r.tuning {
-        println!("  {} = {:.5} ± {:.5} {}", t.name, t.value, t.sigma, t.unit);
+        recon::sayln!("  {} = {:.5} ± {:.5} {}", t.name, t.value, t.sigma, t.unit);
     }
     for d in &r.diagnostics {
-        println!("  note: {d}");
+        recon::sayln!("  note: {d}");
     }
-    println!(
+    recon::sayln!(
         "-> {} (fit.json, traces.csv, {})",
         dir.display(),
         s0.display()
     );
-    println!("  playback: rerun {}", rrd.display());
+    recon::sayln!("  playback: rerun {}", rrd.display());
     if !no_report {
         recon::report::report_after_fit(path, &dir)?;
     }
@@ -270,7 +287,7 @@ fn check_cmd(files: &[PathBuf]) -> anyhow::Result<u8> {
     let mut failed = 0;
     for f in files {
         match check_one(f) {
-            Ok(msg) => println!("ok  {}: {msg}", f.display()),
+            Ok(msg) => recon::sayln!("ok  {}: {msg}", f.display()),
             Err(e) => {
                 failed += 1;
                 eprintln!("bad {e:#}");

@@ -50,6 +50,28 @@ fn simulate_writes_the_flight_and_summary() {
     std::fs::remove_dir_all(&out).unwrap();
 }
 
+/// A reader that has gone (`recon simulate … | head -0`): the run still completes,
+/// writes its files and exits 0, without a panic on the closed pipe.
+#[test]
+fn simulate_into_a_closed_pipe_completes_and_writes_its_files() {
+    let out = temp("pipe");
+    let mut child = recon()
+        .args(["simulate", "cases/commuter-doublet/case.toml", "--out"])
+        .arg(&out)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // the reader goes before the run prints anything
+    drop(child.stdout.take());
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(output.status.code(), Some(0), "{stderr}");
+    let csv = std::fs::read_to_string(out.join("flight.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 1001);
+}
+
 #[test]
 fn a_diverging_run_exits_1_with_its_reason() {
     let out = temp("dive");

@@ -269,3 +269,63 @@ fn truncated_and_random_damage_never_panic_and_keep_reading() {
     let s = e.to_string();
     assert!(s.contains("junk.bin: byte 0") && s.contains("0x247"), "{s}");
 }
+
+/// The decode a batch of subframes at a time (channels whose slots are all
+/// plain and whose parameter has no range: every channel of the L410 map
+/// but the two-part, table and superframe ones) against the slot-by-slot
+/// loop, which every channel takes once its parameter has a range: the
+/// same times and values bit for bit and the same warnings, on a file of
+/// six copies of the flight (450 subframes, across batches of 64) with a
+/// damaged subframe, a sync loss, a bit slip (packed) and a cut at the end.
+#[test]
+fn batch_decode_gives_the_slot_loops_samples_bit_for_bit_through_damage() {
+    let (flight, map, layout) = setup();
+    let mut general = layout.clone();
+    for p in &mut general.parameters {
+        p.range.get_or_insert([f64::MIN, f64::MAX]);
+    }
+    for format in [WordFormat::Aligned16, WordFormat::Packed12] {
+        let (one, _) = export::export_arinc717(&flight, &map, &layout, format).unwrap();
+        let mut bytes: Vec<u8> = (0..6).flat_map(|_| one.iter().copied()).collect();
+        let sub_bytes = match format {
+            WordFormat::Aligned16 => 256,
+            WordFormat::Packed12 => 192,
+        };
+        bytes[70 * sub_bytes] ^= 0x10; // subframe 71's sync word
+        let garbage: Vec<u8> = (0..37u8).map(|i| i.wrapping_mul(97) ^ 0x5A).collect();
+        bytes.splice(150 * sub_bytes + 9..150 * sub_bytes + 9, garbage);
+        if format == WordFormat::Packed12 {
+            // drop one bit from subframe 300 on: shift the rest left by one
+            let at = 300 * sub_bytes;
+            for i in at..bytes.len() - 1 {
+                bytes[i] = (bytes[i] >> 1) | (bytes[i + 1] << 7);
+            }
+        }
+        bytes.truncate(bytes.len() - sub_bytes / 2);
+        let (block, stats) = read(&bytes, &map, &layout);
+        let (slots, _) = read(&bytes, &map, &general);
+        assert!(stats.subframes_read > 400, "{format:?} {stats:?}");
+        assert!(
+            stats.subframes_damaged >= 1 && stats.sync_losses >= 1,
+            "{format:?} {stats:?}"
+        );
+        assert_eq!(block.warnings, slots.warnings, "{format:?}");
+        assert_eq!(block.channels.len(), 32);
+        for (b, s) in block.channels.iter().zip(&slots.channels) {
+            assert!(!b.is_empty(), "{format:?} {}", b.name);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(
+                bits(&b.times),
+                bits(&s.times),
+                "{format:?} {} times",
+                b.name
+            );
+            assert_eq!(
+                bits(&b.values),
+                bits(&s.values),
+                "{format:?} {} values",
+                b.name
+            );
+        }
+    }
+}

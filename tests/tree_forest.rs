@@ -541,13 +541,14 @@ fn terrain_impact_is_category_v_but_a_landing_is_not() {
 /// Checked against: the same 3 × 3 sub-grid of tree 6 (go-around in wind shear
 /// with an engine out: four terrain impacts, the rest near the ground) flown with
 /// RK4, a fourth-order method, as the reference. Heun's method at the same 100 Hz
-/// (`integrator = "heun"` in a forest file, half the model evaluations) must give
-/// every branch the same ending and category, its metrics within 0.1 m, 0.02°,
-/// 0.1° of bank, 0.05 km/h, 0.02 g and 0.1 m of energy height. (On the whole seed
-/// forest, 2,315 branches, the categories were all the same and the metrics' 99th
-/// percentiles of difference 0.014 m, 0.003°, 0.03°, 0.005 km/h, 0.011 g, 0.006 m.)
+/// (`integrator = "heun"` in a forest file, half the model evaluations) and AB2
+/// (the default, one evaluation a step where the controls stand still in the air)
+/// must give every branch the same ending and category, its metrics within 0.1 m,
+/// 0.02°, 0.1° of bank, 0.05 km/h, 0.02 g and 0.1 m of energy height. (On the whole
+/// seed forest, 2,315 branches, Heun's categories were all RK4's and the metrics'
+/// 99th percentiles of difference 0.014 m, 0.003°, 0.03°, 0.005 km/h, 0.011 g, 0.006 m.)
 #[test]
-fn heun_branches_grade_as_rk4_branches() {
+fn heun_and_ab2_branches_grade_as_rk4_branches() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/tree_s6_subgrid.toml");
     let text = std::fs::read_to_string(&path).unwrap();
     let with = |integrator: &str| {
@@ -561,53 +562,56 @@ fn heun_branches_grade_as_rk4_branches() {
         .unwrap();
         first_tree_run(&forest)
     };
-    let (rk4_run, heun_run) = (with("rk4"), with("heun"));
+    let (rk4_run, heun_run, ab2_run) = (with("rk4"), with("heun"), with("ab2"));
     assert_eq!(rk4_run.baseline.integrator, Integrator::Rk4);
     assert_eq!(heun_run.baseline.integrator, Integrator::Heun);
-    // the case's own default is Heun
+    assert_eq!(ab2_run.baseline.integrator, Integrator::Ab2);
+    // the case's own default is AB2
     assert_eq!(Forest::load(&path).unwrap().trees[0].integrator, None);
     assert_eq!(
         first_tree_run(&Forest::load(&path).unwrap())
             .baseline
             .integrator,
-        Integrator::Heun
+        Integrator::Ab2
     );
     let rk4 = grow_into(&rk4_run, &tmp("s6-rk4.sqlite"), 2, None);
-    let heun = grow_into(&heun_run, &tmp("s6-heun.sqlite"), 2, None);
     assert_eq!(rk4.len(), 9);
-    assert_eq!(heun.len(), 9);
-    let mut impacts = 0;
-    for (a, b) in rk4.iter().zip(&heun) {
-        assert_eq!(a.factors, b.factors);
-        assert_eq!(a.status, b.status, "{:?}", a.factors);
-        assert_eq!(a.category, b.category, "{:?}", a.factors);
-        impacts += usize::from(a.status == BranchStatus::TerrainImpact);
-        let (m, n) = (&a.metrics, &b.metrics);
-        let close = |x: Option<f64>, y: Option<f64>, tol: f64, what: &str| {
-            let (x, y) = (x.unwrap(), y.unwrap());
-            assert!(
-                (x - y).abs() <= tol,
-                "{:?}: {what} {x} (RK4) vs {y} (Heun)",
-                a.factors
+    for (name, run) in [("Heun", &heun_run), ("AB2", &ab2_run)] {
+        let other = grow_into(run, &tmp(&format!("s6-{name}.sqlite")), 2, None);
+        assert_eq!(other.len(), 9);
+        let mut impacts = 0;
+        for (a, b) in rk4.iter().zip(&other) {
+            assert_eq!(a.factors, b.factors);
+            assert_eq!(a.status, b.status, "{name}: {:?}", a.factors);
+            assert_eq!(a.category, b.category, "{name}: {:?}", a.factors);
+            impacts += usize::from(a.status == BranchStatus::TerrainImpact);
+            let (m, n) = (&a.metrics, &b.metrics);
+            let close = |x: Option<f64>, y: Option<f64>, tol: f64, what: &str| {
+                let (x, y) = (x.unwrap(), y.unwrap());
+                assert!(
+                    (x - y).abs() <= tol,
+                    "{:?}: {what} {x} (RK4) vs {y} ({name})",
+                    a.factors
+                );
+            };
+            close(m.min_height_agl_m, n.min_height_agl_m, 0.1, "min height");
+            close(m.max_alpha_deg, n.max_alpha_deg, 0.02, "max alpha");
+            close(m.max_abs_bank_deg, n.max_abs_bank_deg, 0.1, "max bank");
+            close(m.min_ias_km_h, n.min_ias_km_h, 0.05, "min IAS");
+            close(m.min_nz_g, n.min_nz_g, 0.02, "min nz");
+            close(m.max_nz_g, n.max_nz_g, 0.02, "max nz");
+            close(
+                m.max_energy_height_m,
+                n.max_energy_height_m,
+                0.1,
+                "energy height",
             );
-        };
-        close(m.min_height_agl_m, n.min_height_agl_m, 0.1, "min height");
-        close(m.max_alpha_deg, n.max_alpha_deg, 0.02, "max alpha");
-        close(m.max_abs_bank_deg, n.max_abs_bank_deg, 0.1, "max bank");
-        close(m.min_ias_km_h, n.min_ias_km_h, 0.05, "min IAS");
-        close(m.min_nz_g, n.min_nz_g, 0.02, "min nz");
-        close(m.max_nz_g, n.max_nz_g, 0.02, "max nz");
-        close(
-            m.max_energy_height_m,
-            n.max_energy_height_m,
-            0.1,
-            "energy height",
+        }
+        assert!(
+            impacts >= 4,
+            "{impacts} impacts: the sub-grid lost its hard cases"
         );
     }
-    assert!(
-        impacts >= 4,
-        "{impacts} impacts: the sub-grid lost its hard cases"
-    );
 }
 
 /// Branches of `plan` whose values are among the first two of each of its first

@@ -56,9 +56,14 @@ fn torque_free_rigid_body_conserves_momentum_and_energy() {
         0.5 * w.dot(&(i * w))
     };
     let (h0, e0) = (momentum(&x0), energy(&x0));
-    // RK4 to 1e-6; Heun, second order, to 1e-5 (its truncation error over the 6,000
-    // steps of |ω| dt = 0.007 rad: measured 1.5e-6 on the momentum)
-    for (integrator, tolerance) in [(Integrator::Rk4, 1e-6), (Integrator::Heun, 1e-5)] {
+    // RK4 to 1e-6; Heun and AB2, second order, to 1e-5 and 2e-5 (their truncation
+    // error over the 6,000 steps of |ω| dt = 0.007 rad: measured 1.5e-6 on the
+    // momentum for Heun, 1.0e-5 for AB2, whose error constant is larger)
+    for (integrator, tolerance) in [
+        (Integrator::Rk4, 1e-6),
+        (Integrator::Heun, 1e-5),
+        (Integrator::Ab2, 2e-5),
+    ] {
         let mut sim =
             Simulation::new(&model, x0, Controls::default(), 0.01).with_integrator(integrator);
         for _ in 0..6000 {
@@ -341,10 +346,10 @@ fn strut_loads_sum_to_the_weight_at_rest() {
 }
 
 /// A symmetric pitch disturbance at 120 kt / 3000 ft flown 8 s with `integrator`:
-/// the state error at dt = 0.02, 0.01 and 0.005 s against RK4 at 1.6 kHz. "Smooth":
+/// the state error at each of the steps `dts` (s) against RK4 at 1.6 kHz. "Smooth":
 /// airspeed, altitude and angle of attack stay inside one segment of every table (a
 /// breakpoint crossing is a kink in the derivatives and lowers the observed order).
-fn pitch_disturbance_errors(integrator: Integrator) -> [StateVec; 3] {
+fn pitch_disturbance_errors(integrator: Integrator, dts: [f64; 3]) -> [StateVec; 3] {
     let model = model_at_weight_lb(10429.0);
     let t = trim_airborne(&model, &level(120.0, 3000.0, 0.0, false)).unwrap();
     let mut x0 = t.state;
@@ -358,7 +363,7 @@ fn pitch_disturbance_errors(integrator: Integrator) -> [StateVec; 3] {
         sim.state
     };
     let reference = fly(0.000625, Integrator::Rk4);
-    [0.02, 0.01, 0.005].map(|dt| fly(dt, integrator) - reference)
+    dts.map(|dt| fly(dt, integrator) - reference)
 }
 
 /// The observed order log2(e(dt) / e(dt/2)) of each halving, on the first 13 states.
@@ -373,7 +378,10 @@ fn observed_orders(errors: &[StateVec; 3]) -> Vec<f64> {
 /// RK4: the global error of a smooth flight shrinks with order ≈ 4 when the step is halved.
 #[test]
 fn rk4_error_shrinks_with_order_four() {
-    let orders = observed_orders(&pitch_disturbance_errors(Integrator::Rk4));
+    let orders = observed_orders(&pitch_disturbance_errors(
+        Integrator::Rk4,
+        [0.02, 0.01, 0.005],
+    ));
     assert!(
         orders.iter().all(|o| (3.5..4.5).contains(o)),
         "observed orders {orders:?}"
@@ -384,7 +392,7 @@ fn rk4_error_shrinks_with_order_four() {
 /// same disturbance, to the same reference; at 100 Hz it ends within 1 mm and 1 mm/s.
 #[test]
 fn heun_error_shrinks_with_order_two() {
-    let errors = pitch_disturbance_errors(Integrator::Heun);
+    let errors = pitch_disturbance_errors(Integrator::Heun, [0.02, 0.01, 0.005]);
     let orders = observed_orders(&errors);
     assert!(
         orders.iter().all(|o| (1.7..2.3).contains(o)),
@@ -398,6 +406,152 @@ fn heun_error_shrinks_with_order_two() {
         pos < 1e-3 && vel < 1e-3,
         "position {pos} m, velocity {vel} m/s"
     );
+}
+
+/// Second-order Adams–Bashforth (the default) converges with order two on the same
+/// disturbance, to the same reference, at dt = 0.01, 0.005 and 0.0025 s (at 0.02 s
+/// the main struts' free decay, c_s/k_s = 40 ms, does not exceed two steps and the
+/// run is Heun's).
+/// Its error constant is 5/12 against Heun's 1/6 on a linear mode, so at 100 Hz it
+/// ends within 3 mm and 3 mm/s (Heun: 1 mm).
+#[test]
+fn ab2_error_shrinks_with_order_two() {
+    let errors = pitch_disturbance_errors(Integrator::Ab2, [0.01, 0.005, 0.0025]);
+    let orders = observed_orders(&errors);
+    assert!(
+        orders.iter().all(|o| (1.7..2.3).contains(o)),
+        "observed orders {orders:?}"
+    );
+    let (pos, vel) = (
+        errors[0].fixed_rows::<3>(0).norm(),
+        errors[0].fixed_rows::<3>(3).norm(),
+    );
+    println!("AB2 at 100 Hz: position {pos:e} m, velocity {vel:e} m/s");
+    assert!(
+        pos < 3e-3 && vel < 3e-3,
+        "position {pos} m, velocity {vel} m/s"
+    );
+}
+
+/// The quaternion of a state normalised as the integrator does after each step.
+fn normalised(mut x: StateVec) -> StateVec {
+    let n = (x[ix::QUAT].powi(2)
+        + x[ix::QUAT + 1].powi(2)
+        + x[ix::QUAT + 2].powi(2)
+        + x[ix::QUAT + 3].powi(2))
+    .sqrt();
+    for k in 0..4 {
+        x[ix::QUAT + k] /= n;
+    }
+    x
+}
+
+/// AB2 in the air, worked by hand from the model's derivatives: the first step of a
+/// run is Heun's x₁ = x₀ + dt/2·(f(x₀) + f(x₀ + dt·f(x₀))); every later one is
+/// x₂ = x₁ + dt·(3/2·f(x₁) − 1/2·f(x₀)), one evaluation. Bit for bit.
+#[test]
+fn ab2_steps_are_the_two_step_formula_in_the_air() {
+    let model = model_at_weight_lb(10429.0);
+    let t = trim_airborne(&model, &level(120.0, 3000.0, 0.0, false)).unwrap();
+    let (u, dt) = (t.controls, 0.01);
+    let mut x0 = t.state;
+    x0[ix::RATES + 1] += 0.02;
+    let mut sim = Simulation::new(&model, x0, u, dt);
+    assert_eq!(sim.integrator, Integrator::Ab2, "the default method");
+    let f0 = model.derivatives(0.0, &x0, &u, None, None);
+    let heun =
+        normalised(x0 + (f0 + model.derivatives(dt, &(x0 + f0 * dt), &u, None, None)) * (0.5 * dt));
+    sim.step(&u).unwrap();
+    assert_eq!(sim.state, heun, "the first step is Heun's");
+    let x1 = sim.state;
+    let f1 = model.derivatives(sim.time_s, &x1, &u, None, None);
+    sim.step(&u).unwrap();
+    assert_eq!(
+        sim.state,
+        normalised(x1 + (f1 * 1.5 - f0 * 0.5) * dt),
+        "the second is AB2's"
+    );
+}
+
+/// Where AB2 does not step: on the runway (within the gear's reach) an AB2 run is a
+/// Heun run, step for step; in the air a control that moves (the elevator) or a
+/// discrete input that jumps (an engine that fails) and a state set from outside (a
+/// freeze) make that step Heun's.
+#[test]
+fn ab2_takes_heun_steps_on_the_ground_and_after_a_jump() {
+    let (model, c) = braked_with_engines_off();
+    let t = trim_on_ground(&model, 0.0, &c).unwrap();
+    let mut ab2 = Simulation::new(&model, t.state, c, 0.01);
+    let mut heun = Simulation::new(&model, t.state, c, 0.01).with_integrator(Integrator::Heun);
+    for _ in 0..200 {
+        ab2.step(&c).unwrap();
+        heun.step(&c).unwrap();
+        assert_eq!(
+            ab2.state, heun.state,
+            "on the runway at t = {} s",
+            ab2.time_s
+        );
+    }
+    let model = model_at_weight_lb(10429.0);
+    let t = trim_airborne(&model, &level(120.0, 3000.0, 0.0, false)).unwrap();
+    let mut ab2 = Simulation::new(&model, t.state, t.controls, 0.01);
+    for _ in 0..50 {
+        ab2.step(&t.controls).unwrap();
+    }
+    let pulled = Controls {
+        elevator: t.controls.elevator - 0.001,
+        ..t.controls
+    };
+    let mut heun = ab2.clone().with_integrator(Integrator::Heun);
+    ab2.step(&pulled).unwrap();
+    heun.step(&pulled).unwrap();
+    assert_eq!(ab2.state, heun.state, "the step of the elevator's move");
+    let failed = Controls {
+        engine_running: [false, true, true, true],
+        ..pulled
+    };
+    let mut heun = ab2.clone().with_integrator(Integrator::Heun);
+    ab2.step(&failed).unwrap();
+    heun.step(&failed).unwrap();
+    assert_eq!(ab2.state, heun.state, "the step of the failure");
+    // the step after it is AB2's again: it differs from Heun's
+    let mut heun = ab2.clone().with_integrator(Integrator::Heun);
+    ab2.step(&failed).unwrap();
+    heun.step(&failed).unwrap();
+    assert_ne!(ab2.state, heun.state, "the step after the failure");
+    // a state held from outside
+    ab2.state[ix::RATES + 1] = 0.0;
+    let mut heun = ab2.clone().with_integrator(Integrator::Heun);
+    ab2.step(&failed).unwrap();
+    heun.step(&failed).unwrap();
+    assert_eq!(ab2.state, heun.state, "the step after a state was set");
+}
+
+/// A run continued from a saved point with its history (a fit's checkpoint,
+/// `Simulation::resume_with`) takes the steps of the run it was saved from, bit for
+/// bit; without the history its first step is Heun's, and the flights part.
+#[test]
+fn ab2_resumes_from_a_checkpoint_bit_for_bit() {
+    let model = model_at_weight_lb(10429.0);
+    let t = trim_airborne(&model, &level(120.0, 3000.0, 0.0, false)).unwrap();
+    let u = t.controls;
+    let mut x0 = t.state;
+    x0[ix::RATES + 1] += 0.02;
+    let mut run = Simulation::new(&model, x0, u, 0.01);
+    for _ in 0..150 {
+        run.step(&u).unwrap();
+    }
+    let mut resumed = Simulation::new(&model, run.state, run.controls, 0.01);
+    resumed.resume_with(run.time_s, run.steps(), run.history());
+    let mut restarted = Simulation::new(&model, run.state, run.controls, 0.01);
+    restarted.resume_at(run.time_s, run.steps());
+    for _ in 0..150 {
+        run.step(&u).unwrap();
+        resumed.step(&u).unwrap();
+        restarted.step(&u).unwrap();
+    }
+    assert_eq!((resumed.state, resumed.time_s), (run.state, run.time_s));
+    assert_ne!(restarted.state, run.state);
 }
 
 /// At rest every strut and its tyre carry the same load in series: the gear's total

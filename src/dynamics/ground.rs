@@ -183,10 +183,16 @@ pub fn series_spring_n_m(strut: &Strut) -> f64 {
     k_s * k_t / (k_s + k_t)
 }
 
+/// The time constant of a free stroke's extension (the tyre off the runway),
+/// c_s/k_s, s.
+pub fn free_stroke_time_constant_s(strut: &Strut) -> f64 {
+    strut.damping_n_s_m / strut.spring_n_m
+}
+
 /// The shortest time constant of a strut's stroke, s: (c_s + c_t)/(k_s + k_t)
 /// with the tyre on the runway (shorter than the free c_s/k_s).
 pub fn stroke_time_constant_s(strut: &Strut) -> f64 {
-    let free = strut.damping_n_s_m / strut.spring_n_m;
+    let free = free_stroke_time_constant_s(strut);
     let contact = (strut.damping_n_s_m + strut.tyre_damping_n_s_m)
         / (strut.spring_n_m + strut.tyre_spring_n_m);
     free.min(contact)

@@ -1,20 +1,41 @@
 //! Fixed-step propagation (100 Hz by default) with the control actuators and
-//! the divergence guard. Two explicit Runge–Kutta methods ([`Integrator`]):
-//! Heun's second-order trapezoidal rule (two model evaluations a step, the
-//! default) and the classical fourth-order one (four evaluations, twice the
-//! cost). JSBSim's default, second-order Adams–Bashforth, takes one evaluation
-//! with a history instead of a second stage; both methods here are
-//! self-starting, so a control that jumps between two steps (a failure, a
-//! recorded discrete) costs no accuracy beyond the step it falls in. Both are
-//! stable on the strut strokes' decay for a step below 2 (Heun) or 2.785 (RK4)
-//! time constants (see [`crate::dynamics::ground`]).
+//! the divergence guard. Three explicit methods ([`Integrator`]):
+//!
+//! - second-order Adams–Bashforth (AB2, JSBSim's default for the rates), one
+//!   model evaluation a step: x' = x + dt·(3/2·f(x) − 1/2·f(x₋₁)), the default.
+//!   It carries the previous step's derivative, so it steps this way only where
+//!   that history is valid and the method is stable; anywhere else the step is
+//!   Heun's (below), which is self-starting and needs no history:
+//!   - the first step of a run, and a step whose state or time is not the one
+//!     the previous step ended at (a freeze that holds a state, a restart);
+//!   - a step whose controls differ from the previous step's (a control that
+//!     moves, an engine that fails, a W process gate, rain, the runway's
+//!     adhesion factor): controls are held through a step, so a change is a
+//!     jump of the derivative at the step's start, which Heun's step takes as
+//!     the held controls define it, and which AB2's history would carry into
+//!     the step (every control change would lead by half a step);
+//!   - within [`GEAR_REACH_M`] of the runway, where the struts and tyres can touch
+//!     it: the tyres' friction and the loaded struts are the model's fastest modes
+//!     (time constants of a few tens of milliseconds), and AB2 is stable on a decay
+//!     only for a step below one time constant (Heun below two). In the air the
+//!     fastest mode is the free strokes' extension, c_s/k_s (40 ms for the
+//!     commuter's main struts, 71 ms for its nose strut), and an aircraft whose free strokes are faster than two steps
+//!     flies Heun's method throughout ([`Simulation::new`]);
+//! - Heun's second-order trapezoidal rule, two model evaluations a step;
+//! - the classical fourth-order Runge–Kutta method, four evaluations.
+//!
+//! The history travels with the run: a [`Simulation`] clone (a tree's
+//! checkpoint) carries it, and [`Simulation::history`] /
+//! [`Simulation::resume_with`] carry it through a fit's checkpoint, so a run
+//! continued from a checkpoint is the run it was copied from, bit for bit.
 //!
 //! Why second order is enough at 100 Hz: on the seven baseline scenarios of
-//! seed 000 the two methods' flights differ by at most 1 cm of height, 0.03 km/h
+//! seed 000 Heun's and RK4's flights differ by at most 1 cm of height, 0.03 km/h
 //! of IAS and 0.003° of pitch, a hundredth of what the step's 10 ms timing of
 //! events and pilot updates moves them (RK4 at 1 kHz against 100 Hz: up to 1 m
 //! and 1.2 km/h); on the 2,315 branches of the seed forest every branch ends in
-//! the same safety category (README, "Integration method").
+//! the same safety category (README, "Integration method", which gives AB2's
+//! differences too).
 //!
 //! Control positions move toward their commands at each control's fastest
 //! standard rate (seed 000 Table 4 "fast"; slower rates are the business of
@@ -27,8 +48,10 @@ use super::model::{
     Controls, FORCE_OUTPUTS, GEAR_OUTPUTS, Model, N_STATE, Outputs, StatePart, StateVec, ix,
     set_gear_outputs,
 };
+use super::wind::{MAX_WIND_GATES, WindGate};
 use crate::aircraft::{ControlLimit, ControlLimits, MAX_ENGINES};
 use crate::vars::{Var, VarSet};
+use nalgebra::Vector3;
 
 /// Default integration step, s (100 Hz).
 pub const DEFAULT_DT_S: f64 = 0.01;
@@ -47,9 +70,13 @@ pub const DEFAULT_DT_S: f64 = 0.01;
 )]
 #[serde(rename_all = "snake_case")]
 pub enum Integrator {
+    /// Second-order Adams–Bashforth: one model evaluation a step where the previous
+    /// step's derivative is a valid history and the aircraft is clear of the runway,
+    /// Heun's step elsewhere (see the module documentation); local error O(dt³).
+    #[default]
+    Ab2,
     /// Heun's method (the explicit trapezoidal rule, second-order Runge–Kutta):
     /// two model evaluations a step, at its start and its end; local error O(dt³).
-    #[default]
     Heun,
     /// Classical fourth-order Runge–Kutta: four model evaluations a step; local
     /// error O(dt⁵).
@@ -60,6 +87,7 @@ impl Integrator {
     /// The name in case files.
     pub fn name(self) -> &'static str {
         match self {
+            Integrator::Ab2 => "ab2",
             Integrator::Rk4 => "rk4",
             Integrator::Heun => "heun",
         }
@@ -110,6 +138,33 @@ pub struct Simulation<'m> {
     guard_limits: [(f64, f64); GUARDED.len()],
     /// The derivative [`Simulation::observe_and_keep`] evaluated, with what it was evaluated at.
     kept: Option<Kept>,
+    /// The previous step's derivative and where it ended (AB2 only).
+    history: Option<StepHistory>,
+    /// Whether AB2 is stable in the air at this step: the free strokes' time
+    /// constants are at least [`AB2_MIN_STEPS_PER_TIME_CONSTANT`] steps.
+    multistep_stable: bool,
+}
+
+/// Height above the runway below which an AB2 run takes Heun's steps, m: the
+/// model's reach of the landing gear ([`super::model::GEAR_REACH_M`]).
+pub const GEAR_REACH_M: f64 = super::model::GEAR_REACH_M;
+
+/// AB2 steps only where every free stroke's time constant c_s/k_s spans at least
+/// this many steps (AB2 is stable on a decay up to one: a margin of two).
+pub const AB2_MIN_STEPS_PER_TIME_CONSTANT: f64 = 2.0;
+
+/// What an AB2 step needs of the step before it: that step's first-stage
+/// derivative, and the state and step count it ended at.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepHistory {
+    /// The model derivative at the previous step's start.
+    derivative: StateVec,
+    /// The state the previous step ended at (the history is valid from there only).
+    end_state: StateVec,
+    /// The step count at that end.
+    end_steps: u64,
+    /// Height of the CG above the runway at that end, m.
+    end_height_m: f64,
 }
 
 /// An observation's evaluation: the time, state and controls it belongs to, the
@@ -148,6 +203,18 @@ fn move_toward(current: f64, target: f64, limit: &ControlLimit, dt: f64) -> f64 
 /// A control already at a command inside its limits stays where it is (moving
 /// toward it would add zero); when all of them are, nothing is computed.
 pub fn actuate(current: &mut Controls, command: &Controls, limits: &ControlLimits, dt: f64) {
+    actuate_and_tell::<false>(current, command, limits, dt);
+}
+
+/// [`actuate`], which with `TELL` also returns whether any control or input changed
+/// (without, the comparisons compile away).
+#[inline(always)]
+fn actuate_and_tell<const TELL: bool>(
+    current: &mut Controls,
+    command: &Controls,
+    limits: &ControlLimits,
+    dt: f64,
+) -> bool {
     // every field by name (a new one is a compile error here until it is handled)
     let Controls {
         elevator,
@@ -167,34 +234,64 @@ pub fn actuate(current: &mut Controls, command: &Controls, limits: &ControlLimit
         wind_gates,
     } = command;
     // the controls without actuators: as commanded
+    let changed = TELL
+        && (current.engine_running != *engine_running
+            || current.rain.to_bits() != rain.to_bits()
+            || current.runway_mu.map(f64::to_bits) != runway_mu.map(f64::to_bits)
+            || gates_differ(&current.wind_gates, wind_gates));
     current.engine_running = *engine_running;
     current.rain = *rain;
     current.runway_mu = *runway_mu;
     current.wind_gates = *wind_gates;
     let lim = limits;
-    toward(&mut current.elevator, *elevator, &lim.elevator, dt);
-    toward(&mut current.aileron, *aileron, &lim.aileron, dt);
-    toward(&mut current.rudder, *rudder, &lim.rudder, dt);
-    toward(&mut current.flap, *flap, &lim.flap, dt);
-    toward(&mut current.gear, *gear, &lim.gear, dt);
-    toward(&mut current.spoiler, *spoiler, &lim.spoiler, dt);
-    toward(&mut current.airbrake, *airbrake, &lim.airbrake, dt);
-    toward(&mut current.brake_left, *brake_left, &lim.brake, dt);
-    toward(&mut current.brake_right, *brake_right, &lim.brake, dt);
-    toward(&mut current.steering, *steering, &lim.steering, dt);
+    let moved = toward::<TELL>(&mut current.elevator, *elevator, &lim.elevator, dt)
+        | toward::<TELL>(&mut current.aileron, *aileron, &lim.aileron, dt)
+        | toward::<TELL>(&mut current.rudder, *rudder, &lim.rudder, dt)
+        | toward::<TELL>(&mut current.flap, *flap, &lim.flap, dt)
+        | toward::<TELL>(&mut current.gear, *gear, &lim.gear, dt)
+        | toward::<TELL>(&mut current.spoiler, *spoiler, &lim.spoiler, dt)
+        | toward::<TELL>(&mut current.airbrake, *airbrake, &lim.airbrake, dt)
+        | toward::<TELL>(&mut current.brake_left, *brake_left, &lim.brake, dt)
+        | toward::<TELL>(&mut current.brake_right, *brake_right, &lim.brake, dt)
+        | toward::<TELL>(&mut current.steering, *steering, &lim.steering, dt);
+    let mut throttles_moved = false;
     for (position, target) in current.throttle.iter_mut().zip(throttle) {
-        toward(position, *target, &lim.throttle, dt);
+        throttles_moved |= toward::<TELL>(position, *target, &lim.throttle, dt);
     }
+    changed | moved | throttles_moved
+}
+
+/// Whether two sets of W process gates differ in any bit (one branch for all of
+/// them: the bits are or-ed together).
+#[inline(always)]
+fn gates_differ(a: &[WindGate; MAX_WIND_GATES], b: &[WindGate; MAX_WIND_GATES]) -> bool {
+    let mut bits = 0u64;
+    for (x, y) in a.iter().zip(b) {
+        bits |= (x.open_s.to_bits() ^ y.open_s.to_bits())
+            | (x.close_s.to_bits() ^ y.close_s.to_bits())
+            | (x.scale.to_bits() ^ y.scale.to_bits());
+    }
+    bits != 0
 }
 
 /// Moves one control toward its target ([`move_toward`]) unless it stands at a target
-/// inside its limits (where moving would add zero).
+/// inside its limits (where moving would add zero); with `TELL`, returns whether it
+/// moved.
 #[inline(always)]
-fn toward(position: &mut f64, target: f64, limit: &ControlLimit, dt: f64) {
+fn toward<const TELL: bool>(
+    position: &mut f64,
+    target: f64,
+    limit: &ControlLimit,
+    dt: f64,
+) -> bool {
     let settled = *position == target && limit.min <= target && target <= limit.max;
-    if !settled {
-        *position = move_toward(*position, target, limit, dt);
+    if settled {
+        return false;
     }
+    let moved = move_toward(*position, target, limit, dt);
+    let changed = TELL && moved != *position;
+    *position = moved;
+    changed
 }
 
 /// Clamps a command to the control limits without rate limiting (initial conditions).
@@ -238,6 +335,11 @@ impl<'m> Simulation<'m> {
             steps: 0,
             start_s: 0.0,
             kept: None,
+            history: None,
+            multistep_stable: model.aircraft.gear.iter().all(|strut| {
+                super::ground::free_stroke_time_constant_s(strut)
+                    >= AB2_MIN_STEPS_PER_TIME_CONSTANT * dt_s
+            }),
         }
     }
 
@@ -254,6 +356,20 @@ impl<'m> Simulation<'m> {
         self.time_s = time_s;
     }
 
+    /// The previous step's derivative and where it ended, for [`Simulation::resume_with`]
+    /// (None before the first step, and with Heun's method or RK4).
+    pub fn history(&self) -> Option<StepHistory> {
+        self.history
+    }
+
+    /// Continues a run from a saved point ([`Simulation::resume_at`]) with the AB2
+    /// history saved there ([`Simulation::history`]): the continued run takes the
+    /// steps the saved run took from that point.
+    pub fn resume_with(&mut self, time_s: f64, steps: u64, history: Option<StepHistory>) {
+        self.resume_at(time_s, steps);
+        self.history = history;
+    }
+
     /// Number of steps taken.
     pub fn steps(&self) -> u64 {
         self.steps
@@ -262,12 +378,16 @@ impl<'m> Simulation<'m> {
     /// Advances one step with `command` (rate-limited by the actuators).
     pub fn step(&mut self, command: &Controls) -> Result<(), Divergence> {
         let dt = self.dt_s;
-        actuate(
-            &mut self.controls,
-            command,
-            &self.model.aircraft.controls,
-            dt,
-        );
+        // the previous step's controls are the ones before the actuators move them
+        // (told for AB2 only, which needs them unchanged)
+        let limits = &self.model.aircraft.controls;
+        let controls_held = match self.integrator {
+            Integrator::Ab2 => !actuate_and_tell::<true>(&mut self.controls, command, limits, dt),
+            _ => {
+                actuate(&mut self.controls, command, limits, dt);
+                false
+            }
+        };
         let u = &self.controls;
         let t = self.time_s;
         let x = &self.state;
@@ -289,19 +409,48 @@ impl<'m> Simulation<'m> {
         // (the kept evaluation stays: it belongs to this time and state only, and an
         // observation of a later point overwrites it)
         let mut next = match self.integrator {
+            Integrator::Ab2 => {
+                let previous = self.history.as_ref().filter(|h| {
+                    controls_held
+                        && self.multistep_stable
+                        && h.end_steps == self.steps
+                        && h.end_height_m >= GEAR_REACH_M
+                        && h.end_state.as_slice() == x.as_slice()
+                });
+                let next = match previous {
+                    Some(h) => x + (k1 * 1.5 - h.derivative * 0.5) * dt,
+                    None => heun_step(m, t, x, &k1, u, dt),
+                };
+                let h = self.history.get_or_insert(StepHistory {
+                    derivative: k1,
+                    end_state: next,
+                    end_steps: 0,
+                    end_height_m: f64::NAN,
+                });
+                h.derivative = k1;
+                next
+            }
             Integrator::Rk4 => {
                 let k2 = m.derivatives(t + 0.5 * dt, &(x + k1 * (0.5 * dt)), u, None, None);
                 let k3 = m.derivatives(t + 0.5 * dt, &(x + k2 * (0.5 * dt)), u, None, None);
                 let k4 = m.derivatives(t + dt, &(x + k3 * dt), u, None, None);
                 x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0)
             }
-            Integrator::Heun => {
-                let k2 = m.derivatives(t + dt, &(x + k1 * dt), u, None, None);
-                x + (k1 + k2) * (0.5 * dt)
-            }
+            Integrator::Heun => heun_step(m, t, x, &k1, u, dt),
         };
         normalize_quaternion(&mut next);
         self.steps += 1;
+        let height_m = self
+            .model
+            .env
+            .ground
+            .height_m(&Vector3::new(next[0], next[1], next[2]));
+        if let Some(h) = &mut self.history {
+            // where the step ended (with the quaternion normalised), known only now
+            h.end_state = next;
+            h.end_steps = self.steps;
+            h.end_height_m = height_m;
+        }
         // time from the step count: no drift from summing dt
         self.time_s = self.start_s + self.steps as f64 * dt;
         // a sum of finite numbers is finite unless it overflows: one test for all
@@ -316,7 +465,7 @@ impl<'m> Simulation<'m> {
             });
         }
         self.state = next;
-        self.check_limits()
+        self.check_limits(height_m)
     }
 
     /// All vocabulary variables now.
@@ -394,14 +543,10 @@ impl<'m> Simulation<'m> {
         o
     }
 
-    fn check_limits(&self) -> Result<(), Divergence> {
+    /// The guard on the state, whose CG stands `height` m above the runway.
+    fn check_limits(&self, height: f64) -> Result<(), Divergence> {
         let x = &self.state;
         let speed = x.fixed_rows::<3>(ix::VEL).norm();
-        let height = self
-            .model
-            .env
-            .ground
-            .height_m(&x.fixed_rows::<3>(ix::POS).into_owned());
         let values = [
             speed,
             x[ix::RATES],
@@ -424,6 +569,14 @@ impl<'m> Simulation<'m> {
         }
         Ok(())
     }
+}
+
+/// Heun's step from `x` at `t` with its first stage `k1`: the stage at the
+/// Euler predictor's end, and the mean of the two (before normalisation).
+#[inline(always)]
+fn heun_step(m: &Model, t: f64, x: &StateVec, k1: &StateVec, u: &Controls, dt: f64) -> StateVec {
+    let k2 = m.derivatives(t + dt, &(x + k1 * dt), u, None, None);
+    x + (k1 + k2) * (0.5 * dt)
 }
 
 #[inline]

@@ -46,6 +46,10 @@ pub const N_VARS: usize = vars::ALL.len();
 /// Gear position (0 up, 1 down) above which the struts are down and locked and
 /// carry the airplane; below it no strut touches the ground.
 pub const GEAR_DOWN_LOCKED: f64 = 0.99;
+
+/// Height of the CG above the runway beyond which no strut can touch it, m: the
+/// evaluation skips the contact search there (the struts extend freely).
+pub const GEAR_REACH_M: f64 = 20.0;
 /// Values of every vocabulary variable, SI, indexed by `Var as usize`.
 pub type Outputs = [f64; N_VARS];
 /// The output variables the forces and moments enter (accelerations, coefficients,
@@ -772,7 +776,7 @@ impl Model {
                 dx[ix::STROKE + k] = ground::free_stroke_rate_m_s(strut, stroke);
             }
         }
-        if sp.height_agl < 20.0 {
+        if sp.height_agl < GEAR_REACH_M {
             let body_x = r_nb.column(0).into_owned();
             let body_y = r_nb.column(1).into_owned();
             let vel_ned = r_nb * vel_b;

@@ -20,10 +20,10 @@ pub mod kinematic;
 pub mod lm;
 
 use crate::aircraft::{RateClass, Table};
-use crate::dynamics::Simulation;
 use crate::dynamics::atmosphere;
 use crate::dynamics::model::{Controls, Model, Outputs, StateVec, ix, ned_from_body, steady_spool};
 use crate::dynamics::wind::{Microburst, ProfileArgument, WindComponent, WindField};
+use crate::dynamics::{Simulation, StepHistory};
 use crate::files::{FileError, nan_if_null, nan_rows_if_null, nans_if_null};
 use crate::recording::{RecorderMap, Recording};
 use crate::scenario::Case;
@@ -459,8 +459,8 @@ pub struct InitialState {
 }
 
 /// A saved point of the nominal run: time, state, actual controls, step count,
-/// the pilot loops' integrators.
-type Checkpoint = (f64, StateVec, Controls, u64, Vec<f64>);
+/// the pilot loops' integrators, the integration method's history.
+type Checkpoint = (f64, StateVec, Controls, u64, Vec<f64>, Option<StepHistory>);
 
 /// One compared channel: variable, times, recorded and simulated values (display units).
 pub type Trace = (Var, Vec<f64>, Vec<f64>, Vec<f64>);
@@ -821,7 +821,7 @@ impl Reconstruction {
         let (mut sim, start_t, mut integrals) = match from {
             Some((cp, _)) => {
                 let mut s = Simulation::new(&model, cp.1, cp.2, dt);
-                s.resume_at(cp.0, cp.3);
+                s.resume_with(cp.0, cp.3, cp.5);
                 (s, cp.0, cp.4.clone())
             }
             None => (
@@ -864,6 +864,7 @@ impl Reconstruction {
                     sim.controls,
                     sim.steps(),
                     integrals.clone(),
+                    sim.history(),
                 ));
                 node += 1;
             }

@@ -29,7 +29,13 @@
 //! so memory is that buffer and the mapped samples, not the file size
 //! (issue 4, "Speed"). Each subframe's words are unpacked once, and the
 //! samples are taken through per-subframe slot tables (which parameter's
-//! parts sit in which words) built from the layout before reading.
+//! parts sit in which words) built from the layout before reading. The
+//! channels whose slots are all plain (one part, BNR or discrete, identity
+//! or linear calibration, no superframe selection) and whose parameter has
+//! no range to check are decoded a batch of 64 subframes at a time, slot by
+//! slot over the batch (`BlockChannel`): the same samples in the same
+//! order, without the per-sample branches and vector pushes of the slot
+//! loop.
 
 use super::channel_map::ResolvedChannel;
 use super::window::ByteWindow;
@@ -751,7 +757,11 @@ impl PlainSlot {
 
     /// The engineering value from the subframe's words.
     fn eng(&self, words: &[u16]) -> f64 {
-        let word = words.get(self.part.word0).copied().unwrap_or(0);
+        self.eng_of_word(words.get(self.part.word0).copied().unwrap_or(0))
+    }
+
+    /// The engineering value from the slot's word.
+    fn eng_of_word(&self, word: u16) -> f64 {
         let bits = u64::from((word >> self.part.shift) & self.part.mask);
         let count = ((bits << self.sign_shift) as i64 >> self.sign_shift) as f64;
         self.c1 * count + self.c0
@@ -857,6 +867,163 @@ fn slot_tables<'a>(
         }
     }
     (slots, parts)
+}
+
+/// A channel whose every slot is a plain one and whose parameter has no
+/// range to check (so no sample is dropped or reported): its samples are
+/// decoded a [`Batch`] of subframes at a time, slot by slot, each slot's
+/// decode constants held over the batch's subframes of its identity —
+/// instead of subframe by subframe through the slot table, where a
+/// parameter has only one to eight slots in a subframe. The same numbers in
+/// the same order as the slot table's loop.
+struct BlockChannel<'a> {
+    channel: usize,
+    resolved: &'a ResolvedChannel,
+    /// Its slots in subframes 1..4, in the slot table's order: the plain
+    /// decode and the slot's time within the subframe.
+    slots: [Vec<(PlainSlot, f64)>; 4],
+}
+
+/// Takes the [`BlockChannel`]s' slots out of the slot tables.
+fn block_channels<'a>(tables: &mut [Vec<Slot<'a>>; 4]) -> Vec<BlockChannel<'a>> {
+    let mut blocks: Vec<BlockChannel<'a>> = Vec::new();
+    let mut general = std::collections::BTreeSet::new();
+    for s in tables.iter().flatten() {
+        if s.plain.is_none() || s.param.range.is_some() {
+            general.insert(s.channel);
+        }
+    }
+    for (k, table) in tables.iter_mut().enumerate() {
+        table.retain(|s| {
+            let Some(plain) = s.plain.filter(|_| !general.contains(&s.channel)) else {
+                return true;
+            };
+            let i = match blocks.iter().position(|b| b.channel == s.channel) {
+                Some(i) => i,
+                None => {
+                    blocks.push(BlockChannel {
+                        channel: s.channel,
+                        resolved: s.resolved,
+                        slots: Default::default(),
+                    });
+                    blocks.len() - 1
+                }
+            };
+            if let Some(slots) = blocks.get_mut(i).and_then(|b| b.slots.get_mut(k)) {
+                slots.push((plain, s.dt_s));
+            }
+            false
+        });
+    }
+    blocks
+}
+
+/// Subframes read whose [`BlockChannel`] samples are not yet decoded: their
+/// words (`words_per_second` each), identities (subframe 0..3 of the frame)
+/// and start times.
+struct Batch {
+    wps: usize,
+    /// [`BATCH_SUBFRAMES`] subframes' words; the first
+    /// `identities.len()` hold the batch.
+    words: Vec<u16>,
+    identities: Vec<usize>,
+    t_subs: Vec<f64>,
+    /// Scratch of [`decode_into`](Self::decode_into): for one channel, its
+    /// subframes of each identity in the batch as (index of the subframe's
+    /// first sample in the channel's share, subframe start time, index of
+    /// the subframe's first word); and the share's times and values.
+    rows: [Vec<(usize, f64, usize)>; 4],
+    times: Vec<f64>,
+    values: Vec<f64>,
+}
+
+/// Subframes per [`Batch`] (16 KiB of words at 128 words per second).
+const BATCH_SUBFRAMES: usize = 64;
+
+impl Batch {
+    fn new(wps: usize) -> Batch {
+        Batch {
+            wps,
+            words: vec![0; BATCH_SUBFRAMES * wps],
+            identities: Vec::with_capacity(BATCH_SUBFRAMES),
+            t_subs: Vec::with_capacity(BATCH_SUBFRAMES),
+            rows: Default::default(),
+            times: Vec::new(),
+            values: Vec::new(),
+        }
+    }
+
+    /// The next subframe's words, to be filled (every word) and closed with
+    /// [`close_subframe`](Self::close_subframe); the batch is never full
+    /// here ([`decode_into`](Self::decode_into) empties a full one).
+    fn next_words(&mut self) -> &mut [u16] {
+        let start = self.identities.len() * self.wps;
+        &mut self.words[start..start + self.wps]
+    }
+
+    /// The subframe whose words [`next_words`](Self::next_words) holds is
+    /// subframe `identity` (0..3) of its frame, starting at `t_sub`.
+    fn close_subframe(&mut self, identity: usize, t_sub: f64) {
+        self.identities.push(identity);
+        self.t_subs.push(t_sub);
+    }
+
+    fn is_full(&self) -> bool {
+        self.identities.len() >= BATCH_SUBFRAMES
+    }
+
+    /// Appends the batch's samples of every block channel and empties it.
+    fn decode_into(&mut self, blocks: &[BlockChannel], channels: &mut [Channel]) {
+        for b in blocks {
+            let Some(c) = channels.get_mut(b.channel) else {
+                continue;
+            };
+            for rows in &mut self.rows {
+                rows.clear();
+            }
+            let mut n = 0;
+            for (i, (&k, &t_sub)) in self.identities.iter().zip(&self.t_subs).enumerate() {
+                if let (Some(rows), Some(slots)) = (self.rows.get_mut(k), b.slots.get(k)) {
+                    rows.push((n, t_sub, i * self.wps));
+                    n += slots.len();
+                }
+            }
+            if self.times.len() < n {
+                self.times.resize(n, 0.0);
+                self.values.resize(n, 0.0);
+            }
+            let (times, values) = (&mut self.times[..n], &mut self.values[..n]);
+            decode_share(b, &self.rows, &self.words, times, values);
+            c.times.extend_from_slice(times);
+            c.values.extend_from_slice(values);
+        }
+        self.identities.clear();
+        self.t_subs.clear();
+    }
+}
+
+/// One block channel's samples of a batch into `times` and `values` (its
+/// share, in order: subframe by subframe, slot by slot), a slot at a time
+/// over the batch's subframes of the slot's identity (`rows`, as in
+/// [`Batch::rows`]).
+fn decode_share(
+    b: &BlockChannel,
+    rows: &[Vec<(usize, f64, usize)>; 4],
+    words: &[u16],
+    times: &mut [f64],
+    values: &mut [f64],
+) {
+    for (slots, rows) in b.slots.iter().zip(rows) {
+        for (j, (plain, dt_s)) in slots.iter().enumerate() {
+            for &(first, t_sub, word0) in rows {
+                let word = words.get(word0 + plain.part.word0).copied().unwrap_or(0);
+                if let (Some(t), Some(v)) = (times.get_mut(first + j), values.get_mut(first + j)) {
+                    *t = t_sub + dt_s;
+                    *v = b.resolved.to_si(plain.eng_of_word(word));
+                }
+            }
+        }
+    }
 }
 
 /// One slot of parameter `p` with the single part `bits` (`[lsb, msb]`)
@@ -1085,7 +1252,7 @@ pub fn import_reader<R: Read + Seek>(
             format!("{} bytes before the first sync word skipped", first / 8),
         );
     }
-    let (slots, slot_parts) = slot_tables(&targets, &compiled, layout, &resolved, wps);
+    let (mut slots, slot_parts) = slot_tables(&targets, &compiled, layout, &resolved, wps);
     // room for every sample the rest of the file can hold (the mapped
     // channels' size, not the file's)
     let subframes_left = (total - first) / sub_bits + 1;
@@ -1102,6 +1269,8 @@ pub fn import_reader<R: Read + Seek>(
     for (c, n) in channels.iter_mut().zip(expected) {
         c.reserve_samples(n);
     }
+    let blocks = block_channels(&mut slots);
+    let mut batch = Batch::new(wps);
     // subframe index (from the start of the first frame) of a stream position
     let mut origin = first as f64 - (k0 * sub_bits) as f64;
     let index_of = |pos: usize, origin: f64| -> u64 {
@@ -1114,7 +1283,6 @@ pub fn import_reader<R: Read + Seek>(
         byte_offset: (pos / 8) as u64,
     };
 
-    let mut words = vec![0u16; wps];
     let mut pos = first;
     let mut last_good: Option<usize> = None;
     let mut frame_counter: Option<(u64, u64)> = None; // (frame index, counter value)
@@ -1196,7 +1364,9 @@ pub fn import_reader<R: Read + Seek>(
         stats.subframes_read += 1;
         last_good = Some(pos);
         // the whole subframe is in the file (pos + sub_bits <= total)
-        r.words_into(lp, &mut words);
+        let words = batch.next_words();
+        r.words_into(lp, words);
+        let words = &*words;
         let frame = idx / 4;
         // superframe counter
         if let Some(sf) = &layout.superframe
@@ -1227,7 +1397,7 @@ pub fn import_reader<R: Read + Seek>(
             let p = slot.param;
             let w = slot.word;
             let eng = match &slot.plain {
-                Some(plain) => plain.eng(&words),
+                Some(plain) => plain.eng(words),
                 None => {
                     if slot.superframe_frame.is_some() && slot.superframe_frame != current_counter {
                         continue;
@@ -1267,6 +1437,10 @@ pub fn import_reader<R: Read + Seek>(
                 c.values.push(slot.resolved.to_si(eng));
             }
         }
+        batch.close_subframe(k, t_sub);
+        if batch.is_full() {
+            batch.decode_into(&blocks, &mut channels);
+        }
         pos += sub_bits;
     }
     let tail = total.saturating_sub(pos);
@@ -1290,6 +1464,7 @@ pub fn import_reader<R: Read + Seek>(
             ),
         );
     }
+    batch.decode_into(&blocks, &mut channels);
     for c in &mut channels {
         c.sort_by_time();
     }

@@ -8,6 +8,10 @@
 //! no count. Every read is bounds-checked: a short or corrupt message is an
 //! error with the byte offset inside the message, never a panic, and a
 //! sequence count larger than the bytes left is refused before allocating.
+//!
+//! A type with no string and no sequence anywhere has every field at a fixed
+//! offset: a [`Selector`] then loads its fields directly from a message that
+//! holds the whole type (issue 4, "Speed"), and walks only the others.
 
 use super::ros2msg::{ArrayKind, FieldType, MsgSchema, Prim, Step};
 use std::collections::HashMap;
@@ -144,46 +148,35 @@ impl<'a> Reader<'a> {
     }
 
     fn prim(&mut self, p: Prim) -> Result<Value, CdrError> {
-        Ok(match p {
-            Prim::Bool => Value::Bool(self.fixed::<1>("bool")?[0] != 0),
-            Prim::Byte | Prim::U8 | Prim::Char => {
-                Value::UInt(u64::from(self.fixed::<1>("uint8")?[0]))
+        if let Some((size, what)) = fixed_size(p) {
+            if size > 1 {
+                self.align(size);
             }
-            Prim::I8 => Value::Int(i64::from(i8::from_le_bytes(self.fixed::<1>("int8")?))),
-            Prim::I16 => Value::Int(i64::from(i16::from_le_bytes(self.fixed::<2>("int16")?))),
-            Prim::U16 => Value::UInt(u64::from(u16::from_le_bytes(self.fixed::<2>("uint16")?))),
-            Prim::I32 => Value::Int(i64::from(i32::from_le_bytes(self.fixed::<4>("int32")?))),
-            Prim::U32 => Value::UInt(u64::from(u32::from_le_bytes(self.fixed::<4>("uint32")?))),
-            Prim::I64 => Value::Int(i64::from_le_bytes(self.fixed::<8>("int64")?)),
-            Prim::U64 => Value::UInt(u64::from_le_bytes(self.fixed::<8>("uint64")?)),
-            Prim::F32 => Value::Float(f64::from(f32::from_le_bytes(self.fixed::<4>("float32")?))),
-            Prim::F64 => Value::Float(f64::from_le_bytes(self.fixed::<8>("float64")?)),
-            Prim::String => {
-                let n = self.u32("string length")? as usize;
-                let bytes = self.take(n, "string")?;
-                let bytes = bytes.strip_suffix(&[0]).unwrap_or(bytes);
-                Value::Str(String::from_utf8_lossy(bytes).into_owned())
-            }
-            Prim::WString => {
-                // Fast-CDR: u32 count of 4-byte characters (no terminator counted)
-                let n = self.u32("wstring length")? as usize;
-                let bytes = self.take(n.saturating_mul(4), "wstring")?;
-                let s: String = bytes
-                    .chunks_exact(4)
-                    .filter_map(|c| {
-                        let mut a = [0u8; 4];
-                        a.copy_from_slice(c);
-                        let code = if self.little {
-                            u32::from_le_bytes(a)
-                        } else {
-                            u32::from_be_bytes(a)
-                        };
-                        char::from_u32(code)
-                    })
-                    .collect();
-                Value::Str(s)
-            }
-        })
+            return Ok(fixed_value(p, self.take(size, what)?, self.little));
+        }
+        if p == Prim::WString {
+            // Fast-CDR: u32 count of 4-byte characters (no terminator counted)
+            let n = self.u32("wstring length")? as usize;
+            let bytes = self.take(n.saturating_mul(4), "wstring")?;
+            let s: String = bytes
+                .chunks_exact(4)
+                .filter_map(|c| {
+                    let mut a = [0u8; 4];
+                    a.copy_from_slice(c);
+                    let code = if self.little {
+                        u32::from_le_bytes(a)
+                    } else {
+                        u32::from_be_bytes(a)
+                    };
+                    char::from_u32(code)
+                })
+                .collect();
+            return Ok(Value::Str(s));
+        }
+        let n = self.u32("string length")? as usize;
+        let bytes = self.take(n, "string")?;
+        let bytes = bytes.strip_suffix(&[0]).unwrap_or(bytes);
+        Ok(Value::Str(String::from_utf8_lossy(bytes).into_owned()))
     }
 
     /// Passes over `n` primitives without decoding them: the same bounds checks,
@@ -368,6 +361,34 @@ fn fixed_size(p: Prim) -> Option<(usize, &'static str)> {
     })
 }
 
+/// A fixed-size primitive's value from its `fixed_size` bytes in the
+/// message's byte order.
+fn fixed_value(p: Prim, b: &[u8], little: bool) -> Value {
+    fn array<const N: usize>(b: &[u8], little: bool) -> [u8; N] {
+        let mut a = [0u8; N];
+        a.copy_from_slice(&b[..N]);
+        if !little {
+            a.reverse();
+        }
+        a
+    }
+    match p {
+        Prim::Bool => Value::Bool(b[0] != 0),
+        Prim::Byte | Prim::U8 | Prim::Char => Value::UInt(u64::from(b[0])),
+        Prim::I8 => Value::Int(i64::from(b[0] as i8)),
+        Prim::I16 => Value::Int(i64::from(i16::from_le_bytes(array(b, little)))),
+        Prim::U16 => Value::UInt(u64::from(u16::from_le_bytes(array(b, little)))),
+        Prim::I32 => Value::Int(i64::from(i32::from_le_bytes(array(b, little)))),
+        Prim::U32 => Value::UInt(u64::from(u32::from_le_bytes(array(b, little)))),
+        Prim::I64 => Value::Int(i64::from_le_bytes(array(b, little))),
+        Prim::U64 => Value::UInt(u64::from_le_bytes(array(b, little))),
+        Prim::F32 => Value::Float(f64::from(f32::from_le_bytes(array(b, little)))),
+        Prim::F64 => Value::Float(f64::from_le_bytes(array(b, little))),
+        // not fixed-size: never asked for (see `fixed_size`)
+        Prim::String | Prim::WString => Value::Str(String::new()),
+    }
+}
+
 /// What [`Reader::read`] does with a value.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Want {
@@ -441,6 +462,158 @@ pub struct Selector {
     root: Ty,
     nodes: Vec<Node>,
     n_paths: usize,
+    /// The paths' offsets when the type has a fixed layout and every path
+    /// ends at a primitive.
+    fixed: Option<FixedLayout>,
+}
+
+/// Where each selected primitive lies in a message whose type holds no
+/// string and no sequence anywhere: every field is then at the same offset
+/// in every message, so a message that holds the whole type is read by
+/// direct loads at those offsets — the values the walk gives, and the walk
+/// could not fail on it (issue 4, "Speed": the ~40-byte FDR messages spent
+/// most of their time in the walk). A shorter message, or one with another
+/// header, goes through the walk, which reports the error.
+#[derive(Debug, Clone)]
+struct FixedLayout {
+    /// Bytes of the type after the 4-byte encapsulation header.
+    size: usize,
+    /// Per path: the primitive's offset after the header and its type, or
+    /// `None` when the path indexes past a fixed array (no value there).
+    leaves: Vec<Option<(usize, Prim)>>,
+}
+
+/// Most type steps a layout is worked out in (a huge fixed array of
+/// structs walks the ordinary way instead).
+const LAYOUT_BUDGET: usize = 1 << 16;
+
+/// `pos` rounded up to a multiple of `align` (a primitive's size, 1 to 8).
+fn aligned(pos: usize, align: usize) -> usize {
+    pos.div_ceil(align) * align
+}
+
+impl FixedLayout {
+    fn new(types: &[Vec<CompiledField>], root: &Ty, paths: &[Vec<Step>]) -> Option<FixedLayout> {
+        let mut budget = LAYOUT_BUDGET;
+        let size = Self::end(types, root, 0, 0, &mut budget)?;
+        let leaves = paths
+            .iter()
+            .map(|p| Self::leaf(types, root, p, 0, 0, &mut budget))
+            .collect::<Option<Vec<_>>>()?;
+        // every load lies inside the type (what makes them in bounds)
+        let inside = leaves
+            .iter()
+            .flatten()
+            .all(|(offset, p)| fixed_size(*p).is_some_and(|(n, _)| offset + n <= size));
+        inside.then_some(FixedLayout { size, leaves })
+    }
+
+    /// Where a value of `ty` read at `pos` (after the header) at nesting
+    /// `depth` ends; `None` when its size is not fixed, or the walk would
+    /// refuse it at any length (too deep, a type the schema lacks).
+    fn end(
+        types: &[Vec<CompiledField>],
+        ty: &Ty,
+        pos: usize,
+        depth: usize,
+        budget: &mut usize,
+    ) -> Option<usize> {
+        *budget = budget.checked_sub(1)?;
+        match ty {
+            Ty::Prim(p) => {
+                let (size, _) = fixed_size(*p)?;
+                aligned(pos, size).checked_add(size)
+            }
+            Ty::Msg(i) if depth <= MAX_DEPTH => types[*i].iter().try_fold(pos, |at, f| {
+                Self::field_end(types, f, at, depth + 1, budget)
+            }),
+            _ => None,
+        }
+    }
+
+    /// Where field `f` (an element or a fixed array) read at `pos` ends.
+    fn field_end(
+        types: &[Vec<CompiledField>],
+        f: &CompiledField,
+        pos: usize,
+        depth: usize,
+        budget: &mut usize,
+    ) -> Option<usize> {
+        match f.array {
+            ArrayKind::Single => Self::end(types, &f.ty, pos, depth, budget),
+            ArrayKind::Fixed(n) => Self::end_n(types, &f.ty, n, pos, depth, budget),
+            ArrayKind::Bounded(_) | ArrayKind::Unbounded => None,
+        }
+    }
+
+    /// Where `n` consecutive values of `ty` read at `pos` end.
+    fn end_n(
+        types: &[Vec<CompiledField>],
+        ty: &Ty,
+        n: usize,
+        pos: usize,
+        depth: usize,
+        budget: &mut usize,
+    ) -> Option<usize> {
+        if n == 0 {
+            return Some(pos);
+        }
+        if let Ty::Prim(p) = ty {
+            let (size, _) = fixed_size(*p)?;
+            return aligned(pos, size).checked_add(size.checked_mul(n)?);
+        }
+        let mut at = pos;
+        for _ in 0..n {
+            let next = Self::end(types, ty, at, depth, budget)?;
+            // the walk refuses more elements than bytes left: an empty
+            // struct's array is left to it
+            if next == at {
+                return None;
+            }
+            at = next;
+        }
+        Some(at)
+    }
+
+    /// The offset and type of the primitive at `steps` below a value of `ty`
+    /// read at `pos`: `Some(None)` for an index past a fixed array, `None`
+    /// when the path does not end at a fixed-size primitive.
+    fn leaf(
+        types: &[Vec<CompiledField>],
+        ty: &Ty,
+        steps: &[Step],
+        pos: usize,
+        depth: usize,
+        budget: &mut usize,
+    ) -> Option<Option<(usize, Prim)>> {
+        let Some((step, rest)) = steps.split_first() else {
+            let Ty::Prim(p) = ty else { return None };
+            let (size, _) = fixed_size(*p)?;
+            return Some(Some((aligned(pos, size), *p)));
+        };
+        let (Step::Field(j), Ty::Msg(i)) = (step, ty) else {
+            return None;
+        };
+        if depth > MAX_DEPTH {
+            return None;
+        }
+        let fields = &types[*i];
+        let f = fields.get(*j)?;
+        let start = fields[..*j].iter().try_fold(pos, |at, g| {
+            Self::field_end(types, g, at, depth + 1, budget)
+        })?;
+        match (f.array, rest.split_first()) {
+            (ArrayKind::Single, _) => Self::leaf(types, &f.ty, rest, start, depth + 1, budget),
+            (ArrayKind::Fixed(n), Some((Step::Index(e), rest))) => {
+                if *e >= n {
+                    return Some(None);
+                }
+                let at = Self::end_n(types, &f.ty, *e, start, depth + 1, budget)?;
+                Self::leaf(types, &f.ty, rest, at, depth + 1, budget)
+            }
+            _ => None,
+        }
+    }
 }
 
 impl Selector {
@@ -495,11 +668,13 @@ impl Selector {
             }
             nodes[k].ends.push(id);
         }
+        let fixed = FixedLayout::new(&types, &root, paths);
         Selector {
             types,
             root,
             nodes,
             n_paths: paths.len(),
+            fixed,
         }
     }
 
@@ -513,6 +688,18 @@ impl Selector {
     /// sequence's length). The whole message is checked, not only the wanted part:
     /// a message damaged anywhere is an error, as with [`decode`].
     pub fn decode(&self, data: &[u8], out: &mut [Option<Value>]) -> Result<(), CdrError> {
+        if let Some(layout) = &self.fixed
+            && out.len() == self.n_paths
+            && data.len().saturating_sub(4) >= layout.size
+            && data[0] == 0
+            && data[1] <= 1
+        {
+            let little = data[1] == 1;
+            for (slot, leaf) in out.iter_mut().zip(&layout.leaves) {
+                *slot = leaf.map(|(offset, p)| fixed_value(p, &data[4 + offset..], little));
+            }
+            return Ok(());
+        }
         for slot in out.iter_mut() {
             *slot = None;
         }
@@ -620,6 +807,16 @@ pub fn encode(schema: &MsgSchema, value: &Value, little: bool) -> Option<Vec<u8>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A xorshift64 generator from `state` (repeatable random test inputs).
+    fn xorshift(mut state: u64) -> impl FnMut() -> u64 {
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        }
+    }
 
     fn schema() -> MsgSchema {
         MsgSchema::parse(
@@ -759,13 +956,7 @@ mod tests {
         ];
         let steps: Vec<Vec<Step>> = names.iter().map(|p| s.compile_path(p).unwrap()).collect();
         let sel = Selector::new(&s, &steps);
-        let mut state = 0x9E37_79B9_7F4A_7C15u64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state
-        };
+        let mut next = xorshift(0x9E37_79B9_7F4A_7C15u64);
         let mut out = vec![None; steps.len()];
         let (mut intact, mut damaged, mut compared) = (0, 0, 0);
         for i in 0..4000 {
@@ -800,6 +991,112 @@ mod tests {
             "{intact} intact, {damaged} damaged"
         );
         assert!(compared > intact * 10, "{compared} values compared");
+    }
+
+    #[test]
+    fn fixed_layout_loads_agree_with_the_full_decode() {
+        // no string, no sequence: every field at a fixed offset; all the
+        // fixed-size primitives, nested structs, fixed arrays of primitives
+        // and of structs, alignments 1 to 8 in every order
+        let s = MsgSchema::parse(
+            "t/msg/F",
+            "builtin_interfaces/Time stamp\nuint8 flag\nfloat64 x\nint16[3] trio\nInner[2] pair\nbool ok\nfloat32 y\nint64 last\nchar c\nint8 d\nuint16 e\nuint32 f\nuint64 g\nbyte h\nInner[0] none\nuint8[5] five\n====\nMSG: t/Inner\nuint8 a\nfloat64 b\nint32[2] c\n",
+        )
+        .unwrap();
+        let names = [
+            "stamp.sec",
+            "stamp.nanosec",
+            "flag",
+            "x",
+            "x",
+            "trio[0]",
+            "trio[2]",
+            "pair[1].b",
+            "pair[0].c[1]",
+            "pair[1].a",
+            "ok",
+            "y",
+            "last",
+            "c",
+            "d",
+            "e",
+            "f",
+            "g",
+            "h",
+            "five[4]",
+        ];
+        let mut steps: Vec<Vec<Step>> = names.iter().map(|p| s.compile_path(p).unwrap()).collect();
+        // an index past a fixed array (compile_path refuses it; a selector may get it)
+        steps.push(vec![Step::Field(3), Step::Index(3)]);
+        let sel = Selector::new(&s, &steps);
+        let layout = sel.fixed.as_ref().expect("a fixed layout");
+        // the size the encoder writes for the type
+        let zero = random_value(&s, &FieldType::Msg(s.root.clone()), &mut || 0);
+        assert_eq!(layout.size + 4, encode(&s, &zero, true).unwrap().len());
+        let mut next = xorshift(0x2545_F491_4F6C_DD1Du64);
+        let mut out = vec![None; steps.len()];
+        let (mut loaded, mut walked, mut compared) = (0, 0, 0);
+        for i in 0..4000 {
+            let v = random_value(&s, &FieldType::Msg(s.root.clone()), &mut next);
+            let mut m = encode(&s, &v, i % 3 != 0).unwrap();
+            match next() % 5 {
+                0 => m.truncate(next() as usize % (m.len() + 1)),
+                1 => {
+                    let k = next() as usize % m.len();
+                    m[k] ^= 1 << (next() % 8);
+                }
+                2 => m.extend((0..next() % 9).map(|k| k as u8)),
+                _ => {}
+            }
+            let fast = m.len() >= layout.size + 4 && m[0] == 0 && m[1] <= 1;
+            match (decode(&s, &m), sel.decode(&m, &mut out)) {
+                (Ok(tree), Ok(())) => {
+                    for (k, path) in steps.iter().enumerate() {
+                        assert_eq!(out[k].as_ref(), tree.get(path), "message {i}, path {k}");
+                        compared += usize::from(out[k].is_some());
+                    }
+                }
+                (Err(a), Err(b)) => assert_eq!(a, b, "message {i}"),
+                (a, b) => panic!("message {i}: full decode {a:?}, selector {b:?}"),
+            }
+            if fast {
+                loaded += 1;
+            } else {
+                walked += 1;
+            }
+        }
+        assert!(out[steps.len() - 1].is_none());
+        assert!(
+            loaded > 2500 && walked > 500,
+            "{loaded} loaded, {walked} walked"
+        );
+        assert!(compared > loaded * 15, "{compared} values compared");
+    }
+
+    #[test]
+    fn fixed_layout_only_where_every_offset_is_fixed() {
+        let paths = |s: &MsgSchema, names: &[&str]| -> Vec<Vec<Step>> {
+            names.iter().map(|p| s.compile_path(p).unwrap()).collect()
+        };
+        let fixed = MsgSchema::parse("t/msg/A", "float64 x\nuint8 k\nfloat32 y\n").unwrap();
+        let sel = Selector::new(&fixed, &paths(&fixed, &["y", "x"]));
+        let layout = sel.fixed.as_ref().unwrap();
+        assert_eq!(layout.size, 16);
+        assert_eq!(layout.leaves, [Some((12, Prim::F32)), Some((0, Prim::F64))]);
+        // a path to a struct or array, a string or a sequence anywhere in the type
+        assert!(Selector::new(&fixed, &[Vec::new()]).fixed.is_none());
+        for text in [
+            "float64 x\nstring name\n",
+            "float64 x\nint16[] seq\n",
+            "float64 x\nint16[<=3] seq\n",
+            "float64 x\nInner[2] pair\n====\nMSG: t/Inner\nstring s\n",
+        ] {
+            let s = MsgSchema::parse("t/msg/B", text).unwrap();
+            assert!(
+                Selector::new(&s, &paths(&s, &["x"])).fixed.is_none(),
+                "{text}"
+            );
+        }
     }
 
     #[test]

@@ -283,7 +283,7 @@ pub fn run_export(args: &ExportArgs) -> anyhow::Result<u8> {
         Ok(r) => r,
         Err(e) => return Ok(report_error(&e)),
     };
-    println!(
+    crate::sayln!(
         "wrote {}: {} frames ({} subframes, {} bytes), {} parameters",
         args.out.display(),
         report.frames,
@@ -292,7 +292,7 @@ pub fn run_export(args: &ExportArgs) -> anyhow::Result<u8> {
         report.parameters
     );
     for m in &report.missing {
-        println!("  warning: {m}");
+        crate::sayln!("  warning: {m}");
     }
     Ok(if report.missing.is_empty() { 0 } else { 1 })
 }

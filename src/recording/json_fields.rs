@@ -437,18 +437,49 @@ impl<'d> Scanner<'d> {
             b't' => self.literal(b"true"),
             b'f' => self.literal(b"false"),
             b'n' => self.literal(b"null"),
-            _ => {
-                let token = self.number_token()?;
-                // only an exponent or a very long number can be out of range
-                if token.exact.is_none()
-                    && (token.text.len() > LONG_NUMBER
-                        || token.text.iter().any(|c| matches!(c, b'e' | b'E')))
-                {
-                    serde_json::from_slice::<f64>(token.text).ok()?;
-                }
-                Some(())
-            }
+            _ => self.skip_number(),
         }
+    }
+
+    /// Passes over a number token, checking its grammar as
+    /// [`number_token`](Self::number_token) does but without computing its
+    /// value; only an exponent or a very long number can be out of range,
+    /// and such a token is checked by serde_json (which accepts every value
+    /// `number_token` finds exact, all of them in range).
+    fn skip_number(&mut self) -> Option<()> {
+        let start = self.i;
+        let _minus = self.eat(b'-');
+        match self.peek()? {
+            b'0' => self.i += 1,
+            b'1'..=b'9' => {
+                self.skip_digits();
+            }
+            _ => return None,
+        }
+        if self.eat(b'.').is_some() {
+            (self.skip_digits() > 0).then_some(())?;
+        }
+        let mut exponent = false;
+        if let Some(b'e' | b'E') = self.peek() {
+            exponent = true;
+            self.i += 1;
+            if let Some(b'-' | b'+') = self.peek() {
+                self.i += 1;
+            }
+            (self.skip_digits() > 0).then_some(())?;
+        }
+        if exponent || self.i - start > LONG_NUMBER {
+            serde_json::from_slice::<f64>(&self.b[start..self.i]).ok()?;
+        }
+        Some(())
+    }
+
+    /// Passes over a run of decimal digits; returns how many.
+    fn skip_digits(&mut self) -> usize {
+        let rest = self.b.get(self.i..).unwrap_or_default();
+        let n = rest.iter().take_while(|c| c.is_ascii_digit()).count();
+        self.i += n;
+        n
     }
 
     fn deeper(&self, depth: usize) -> Option<usize> {

@@ -390,14 +390,16 @@ impl State {
                 channels,
                 stamp,
             }) => {
-                let mut slots = std::mem::take(&mut self.cdr_slots);
-                if slots.len() != selector.n_paths() {
-                    slots.resize(selector.n_paths(), None);
+                // (one buffer for every topic: at least as long as this one's paths)
+                let mut all_slots = std::mem::take(&mut self.cdr_slots);
+                if all_slots.len() < selector.n_paths() {
+                    all_slots.resize(selector.n_paths(), None);
                 }
-                if let Err(e) = selector.decode(data, &mut slots) {
+                let slots = &mut all_slots[..selector.n_paths()];
+                if let Err(e) = selector.decode(data, slots) {
                     let p = at();
                     self.warnings.push(p, format!("{e}; message skipped"));
-                    self.cdr_slots = slots;
+                    self.cdr_slots = all_slots;
                     self.sample_buf = samples;
                     return;
                 }
@@ -408,7 +410,7 @@ impl State {
                             .push("stamp is not a builtin_interfaces/Time; log time used".into()),
                     }
                 }
-                for (k, x) in channels.iter().zip(&slots) {
+                for (k, x) in channels.iter().zip(slots.iter()) {
                     let rc = &self.resolved[*k];
                     let Some(x) = x else {
                         absent.push(*k);
@@ -433,7 +435,7 @@ impl State {
                         )),
                     }
                 }
-                self.cdr_slots = slots;
+                self.cdr_slots = all_slots;
             }
             _ => return,
         }

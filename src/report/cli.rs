@@ -151,9 +151,9 @@ pub fn run_report(args: &ReportArgs) -> anyhow::Result<u8> {
 
 fn print_outcome(outcome: &ReportOutcome) {
     for n in &outcome.notes {
-        println!("  report note: {n}");
+        crate::sayln!("  report note: {n}");
     }
-    println!(
+    crate::sayln!(
         "report -> {} ({} figure files)",
         outcome.html.display(),
         outcome.files.len()

@@ -285,8 +285,10 @@ pub struct OutputDef {
     pub rate_hz: f64,
     #[serde(default = "default_dt")]
     pub dt_s: f64,
-    /// Integration method: "heun" (the default: second order, two model evaluations
-    /// a step) or "rk4" (fourth order, four); see [`crate::dynamics::integrator`].
+    /// Integration method: "ab2" (the default: second-order Adams–Bashforth, one
+    /// model evaluation a step clear of the runway, Heun's step near it), "heun"
+    /// (second order, two evaluations) or "rk4" (fourth order, four); see
+    /// [`crate::dynamics::integrator`].
     #[serde(default)]
     pub integrator: crate::dynamics::Integrator,
     /// Variables to write (vocabulary names); default: a standard set.

@@ -55,7 +55,8 @@ pub struct TreeArgs {
     #[arg(long)]
     pub no_report: bool,
     /// Fly every branch with this integration method, overriding the forest file's
-    /// and the cases' (rk4: four model evaluations a step; heun: two)
+    /// and the cases' (ab2: one model evaluation a step clear of the runway; heun:
+    /// two; rk4: four)
     #[arg(long, value_enum)]
     pub integrator: Option<crate::dynamics::Integrator>,
 }
@@ -116,7 +117,7 @@ pub fn run_tree(args: &TreeArgs) -> anyhow::Result<u8> {
         let mut total = 0;
         for t in &selected {
             total += t.branch_count();
-            println!(
+            crate::sayln!(
                 "{:<4} N(F) = {:>5}  {}  [{}]{}",
                 t.id,
                 t.branch_count(),
@@ -129,7 +130,7 @@ pub fn run_tree(args: &TreeArgs) -> anyhow::Result<u8> {
                 }
             );
         }
-        println!("total N(F) = {total}");
+        crate::sayln!("total N(F) = {total}");
         return Ok(0);
     }
     let constraints = match load_constraints(&forest.constraints_path) {
@@ -320,8 +321,8 @@ pub fn run_tree(args: &TreeArgs) -> anyhow::Result<u8> {
     .with_context(|| format!("cannot write {}", out.join("summary.json").display()))?;
     std::fs::write(out.join("summary.txt"), &text)
         .with_context(|| format!("cannot write {}", out.join("summary.txt").display()))?;
-    print!("{text}");
-    println!(
+    crate::say!("{text}");
+    crate::sayln!(
         "playback: rerun {} ({drawn} branches flown by this run)",
         rrd.path.display(),
     );

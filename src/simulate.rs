@@ -5,11 +5,11 @@
 //! A diverging run ends with its reason and time; the samples up to then are
 //! kept and the summary says what happened.
 
-use crate::dynamics::Simulation;
 use crate::dynamics::model::{
     Controls, FORCE_OUTPUTS, GEAR_OUTPUTS, Model, Outputs, StateVec, state_from,
 };
 use crate::dynamics::trim::{self, Trim, TrimError};
+use crate::dynamics::{Simulation, StateObserver};
 use crate::scenario::case::{Case, InitialCondition};
 use crate::scenario::executor::{Executor, Observation};
 use crate::vars::Var;
@@ -85,7 +85,7 @@ pub use crate::scenario::executor::{Ending as RunStatus, RunLog};
 /// A full evaluation gives every variable of the forces (they cost little more than
 /// the evaluation itself), so that it is made at most once per step.
 struct StepObservation<'a, 'm> {
-    sim: &'a mut Simulation<'m>,
+    observer: StateObserver<'a, 'm>,
     values: &'a mut Outputs,
     /// The variables `values` holds exactly.
     computed: &'a mut VarSet,
@@ -101,12 +101,12 @@ impl Observation for StepObservation<'_, '_> {
         }
         if missing == TIME {
             // the state part's time is the simulation's
-            self.values[Var::Time as usize] = self.sim.time_s;
+            self.values[Var::Time as usize] = self.observer.time_s();
             *self.computed = self.computed.union(TIME);
             return self.values;
         }
         let ask = observation_of(self.computed.union(missing));
-        self.sim.observe_into_and_keep(
+        self.observer.observe_into_and_keep(
             // the variables of the forces computed already stay as they are
             if missing.intersects(FORCE_OUTPUTS) {
                 ask
@@ -632,14 +632,14 @@ impl<'m, 's> FlightRun<'m, 's> {
                     command.engine_running[*engine] = false;
                 }
             }
-            let state = self.sim.state;
+            let (state, observer) = self.sim.state_and_observer();
             let mut observation = StepObservation {
-                sim: &mut self.sim,
+                observer,
                 values: &mut self.values,
                 computed: &mut self.computed,
             };
             self.executor
-                .command(t, &mut observation, &state, command, previous, model);
+                .command(t, &mut observation, state, command, previous, model);
             if watch(&self.executor) {
                 self.ended = true;
                 return Advance::Watched { step };
@@ -691,27 +691,7 @@ impl<'m, 's> FlightRun<'m, 's> {
         let simulated = self.sim.time_s;
         let status = self.executor.ending(simulated, self.diverged.as_ref());
         let flight = self.flight;
-        let variables = flight
-            .vars
-            .iter()
-            .enumerate()
-            .map(|(j, v)| {
-                // the unit looked up once per variable, not once per sample (a string search)
-                let unit = v.unit();
-                let col = flight.rows.iter().map(|r| unit.from_si(r[j]));
-                let (min, max) = col.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-                    (a.min(x), b.max(x))
-                });
-                let last = flight.rows.last().map_or(f64::NAN, |r| unit.from_si(r[j]));
-                VarRange {
-                    name: v.name(),
-                    unit: v.spec().unit,
-                    min,
-                    max,
-                    last,
-                }
-            })
-            .collect();
+        let variables = variable_ranges(&flight);
         let summary = RunSummary {
             tool: format!("recon {}", env!("CARGO_PKG_VERSION")),
             case: case.name.clone(),
@@ -735,6 +715,45 @@ impl<'m, 's> FlightRun<'m, 's> {
         };
         (flight, summary, self.executor.log)
     }
+}
+
+/// The range and last value of each recorded variable, in display units: one pass
+/// over the samples in SI, the extremes converted at the end (a unit's conversion
+/// (x − offset) / scale keeps the order of values, rounded as it is, and reverses
+/// it were its scale negative: the same numbers as converting every sample).
+fn variable_ranges(flight: &Flight) -> Vec<VarRange> {
+    let n = flight.vars.len();
+    let mut min_si = vec![f64::INFINITY; n];
+    let mut max_si = vec![f64::NEG_INFINITY; n];
+    for row in &flight.rows {
+        for ((lo, hi), &x) in min_si.iter_mut().zip(&mut max_si).zip(row) {
+            // (as f64::min and f64::max do: a NaN sample is passed over)
+            if x < *lo {
+                *lo = x;
+            }
+            if x > *hi {
+                *hi = x;
+            }
+        }
+    }
+    let last_row = flight.rows.last();
+    flight
+        .vars
+        .iter()
+        .enumerate()
+        .map(|(j, v)| {
+            let unit = v.unit();
+            let (a, b) = (unit.from_si(min_si[j]), unit.from_si(max_si[j]));
+            let (min, max) = if unit.scale >= 0.0 { (a, b) } else { (b, a) };
+            VarRange {
+                name: v.name(),
+                unit: v.spec().unit,
+                min,
+                max,
+                last: last_row.map_or(f64::NAN, |r| unit.from_si(r[j])),
+            }
+        })
+        .collect()
 }
 
 /// Writes `flight.csv`, `events.csv`, `processes.csv` and `summary.json` into `dir`.
@@ -790,4 +809,55 @@ pub fn write_outputs(
     pr.flush()?;
     let json = serde_json::to_string_pretty(summary).map_err(std::io::Error::other)?;
     std::fs::write(dir.join("summary.json"), json + "\n")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    /// The ranges of the summary are those of every sample converted, bit for bit,
+    /// NaN samples passed over (the conversion of each sample was the reference).
+    #[test]
+    fn variable_ranges_are_those_of_the_converted_samples() {
+        let vars = vec![
+            Var::Time,
+            Var::AltMsl,
+            Var::Ias,
+            Var::Theta,
+            Var::Temperature,
+        ];
+        let mut rng = rand::rngs::StdRng::seed_from_u64(12);
+        let rows: Vec<Vec<f64>> = (0..500)
+            .map(|_| {
+                vars.iter()
+                    .map(|_| {
+                        if rng.random_bool(0.05) {
+                            f64::NAN
+                        } else {
+                            rng.random_range(-1e4..1e4)
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let flight = Flight { vars, rows };
+        let ranges = variable_ranges(&flight);
+        for (j, (v, r)) in flight.vars.iter().zip(&ranges).enumerate() {
+            let unit = v.unit();
+            let col = flight.rows.iter().map(|row| unit.from_si(row[j]));
+            let min = col.clone().fold(f64::INFINITY, f64::min);
+            let max = col.fold(f64::NEG_INFINITY, f64::max);
+            assert_eq!(
+                (r.min.to_bits(), r.max.to_bits()),
+                (min.to_bits(), max.to_bits()),
+                "{}",
+                v.name()
+            );
+            assert_eq!(
+                r.last.to_bits(),
+                unit.from_si(flight.rows[499][j]).to_bits()
+            );
+        }
+    }
 }

@@ -167,12 +167,15 @@ pub struct StepHistory {
     end_height_m: f64,
 }
 
-/// An observation's evaluation: the time, state and controls it belongs to, the
-/// part of it that does not depend on the controls, and the derivative (if the
-/// observation evaluated it).
+/// An observation's evaluation: the time and state it belongs to, the part of it
+/// that does not depend on the controls, and the derivative (if the observation
+/// evaluated it). Its controls are the simulation's at that time and state (only a
+/// step moves them, and a step moves on in time): not copied, but for the check of
+/// that in builds with debug assertions.
 #[derive(Debug, Clone)]
 struct Kept {
     state: StateVec,
+    #[cfg(debug_assertions)]
     controls: Controls,
     derivative: Option<StateVec>,
     part: StatePart,
@@ -206,15 +209,23 @@ pub fn actuate(current: &mut Controls, command: &Controls, limits: &ControlLimit
     actuate_and_tell::<false>(current, command, limits, dt);
 }
 
-/// [`actuate`], which with `TELL` also returns whether any control or input changed
-/// (without, the comparisons compile away).
+/// What [`actuate_and_tell`] tells: whether any control or input changed, and
+/// whether the W process gates did.
+#[derive(Debug, Clone, Copy)]
+struct Moved {
+    any: bool,
+    wind_gates: bool,
+}
+
+/// [`actuate`], which with `TELL` also tells what changed (without, the comparisons
+/// compile away).
 #[inline(always)]
 fn actuate_and_tell<const TELL: bool>(
     current: &mut Controls,
     command: &Controls,
     limits: &ControlLimits,
     dt: f64,
-) -> bool {
+) -> Moved {
     // every field by name (a new one is a compile error here until it is handled)
     let Controls {
         elevator,
@@ -234,11 +245,12 @@ fn actuate_and_tell<const TELL: bool>(
         wind_gates,
     } = command;
     // the controls without actuators: as commanded
+    let gates_moved = TELL && gates_differ(&current.wind_gates, wind_gates);
     let changed = TELL
         && (current.engine_running != *engine_running
             || current.rain.to_bits() != rain.to_bits()
             || current.runway_mu.map(f64::to_bits) != runway_mu.map(f64::to_bits)
-            || gates_differ(&current.wind_gates, wind_gates));
+            || gates_moved);
     current.engine_running = *engine_running;
     current.rain = *rain;
     current.runway_mu = *runway_mu;
@@ -258,7 +270,10 @@ fn actuate_and_tell<const TELL: bool>(
     for (position, target) in current.throttle.iter_mut().zip(throttle) {
         throttles_moved |= toward::<TELL>(position, *target, &lim.throttle, dt);
     }
-    changed | moved | throttles_moved
+    Moved {
+        any: changed | moved | throttles_moved,
+        wind_gates: gates_moved,
+    }
 }
 
 /// Whether two sets of W process gates differ in any bit (one branch for all of
@@ -378,30 +393,26 @@ impl<'m> Simulation<'m> {
     /// Advances one step with `command` (rate-limited by the actuators).
     pub fn step(&mut self, command: &Controls) -> Result<(), Divergence> {
         let dt = self.dt_s;
-        // the previous step's controls are the ones before the actuators move them
-        // (told for AB2 only, which needs them unchanged)
+        // the previous step's controls are the ones before the actuators move them:
+        // told whether they did (AB2 needs them unchanged, and so does a kept derivative)
         let limits = &self.model.aircraft.controls;
-        let controls_held = match self.integrator {
-            Integrator::Ab2 => !actuate_and_tell::<true>(&mut self.controls, command, limits, dt),
-            _ => {
-                actuate(&mut self.controls, command, limits, dt);
-                false
-            }
-        };
+        let moved = actuate_and_tell::<true>(&mut self.controls, command, limits, dt);
+        let controls_held = !moved.any;
         let u = &self.controls;
         let t = self.time_s;
         let x = &self.state;
         let m = self.model;
         let k1 = match &self.kept {
-            // observed at this very time and state: the same numbers, with the controls
-            // the same, or from the observation's control-free part if only they moved
+            // observed at this very time and state, so with the controls before the
+            // actuators moved them: the same numbers if they have not moved, or from the
+            // observation's control-free part if its wind gates have not
             Some(k) if k.is_at(t, x) => {
-                if let Some(derivative) = k.derivative.filter(|_| k.controls == *u) {
-                    derivative
-                } else if k.controls.wind_gates == u.wind_gates {
-                    m.derivatives_with(&k.part, x, u, None, None)
-                } else {
-                    m.derivatives(t, x, u, None, None)
+                #[cfg(debug_assertions)]
+                debug_assert!(!controls_held || k.controls == *u);
+                match k.derivative {
+                    Some(derivative) if controls_held => derivative,
+                    _ if !moved.wind_gates => m.derivatives_with(&k.part, x, u, None, None),
+                    _ => m.derivatives(t, x, u, None, None),
                 }
             }
             _ => m.derivatives(t, x, u, None, None),
@@ -498,41 +509,21 @@ impl<'m> Simulation<'m> {
     /// second observation at the same time, state and controls (more variables)
     /// reuses the state part of the first.
     pub fn observe_into_and_keep(&mut self, needed: VarSet, o: &mut Outputs) {
-        let model = self.model;
-        let kept = match &mut self.kept {
-            Some(k) if k.is_at(self.time_s, &self.state) && k.controls == self.controls => k,
-            // an earlier point's: overwritten in place (no copy of a new one)
-            Some(k) => {
-                k.state = self.state;
-                k.controls = self.controls;
-                k.derivative = None;
-                k.part = model.state_part(self.time_s, &self.state, &self.controls.wind_gates);
-                k
-            }
-            None => self.kept.insert(Kept {
-                state: self.state,
-                controls: self.controls,
-                derivative: None,
-                part: model.state_part(self.time_s, &self.state, &self.controls.wind_gates),
-            }),
+        self.state_and_observer().1.observe_into_and_keep(needed, o);
+    }
+
+    /// The state, and the means to observe it while it is read
+    /// ([`StateObserver::observe_into_and_keep`]): two borrows of the simulation, so
+    /// that a scenario step reads the state without a copy of it.
+    pub fn state_and_observer(&mut self) -> (&StateVec, StateObserver<'_, 'm>) {
+        let observer = StateObserver {
+            model: self.model,
+            time_s: self.time_s,
+            state: &self.state,
+            controls: &self.controls,
+            kept: &mut self.kept,
         };
-        let forces = needed.intersects(FORCE_OUTPUTS);
-        if forces && !needed.difference(GEAR_OUTPUTS).intersects(FORCE_OUTPUTS) {
-            // the gear loads only: the struts without the aerodynamics
-            model.state_outputs(&kept.part, &kept.state, &kept.controls, o, needed);
-            let loads = model.gear_loads(&kept.part, &kept.state, &kept.controls);
-            set_gear_outputs(o, &loads);
-        } else if forces {
-            kept.derivative = Some(model.derivatives_with(
-                &kept.part,
-                &kept.state,
-                &kept.controls,
-                Some((o, needed)),
-                None,
-            ));
-        } else {
-            model.state_outputs(&kept.part, &kept.state, &kept.controls, o, needed);
-        }
+        (&self.state, observer)
     }
 
     /// [`Simulation::outputs`] (all variables, geodetic position included), keeping
@@ -568,6 +559,65 @@ impl<'m> Simulation<'m> {
             }
         }
         Ok(())
+    }
+}
+
+/// What observes a simulation's state at its time with its controls, keeping the
+/// evaluation for the next step ([`Simulation::state_and_observer`]).
+pub struct StateObserver<'a, 'm> {
+    model: &'m Model,
+    time_s: f64,
+    state: &'a StateVec,
+    controls: &'a Controls,
+    kept: &'a mut Option<Kept>,
+}
+
+impl StateObserver<'_, '_> {
+    /// The simulated time, s.
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    /// [`Simulation::observe_into_and_keep`].
+    pub fn observe_into_and_keep(&mut self, needed: VarSet, o: &mut Outputs) {
+        let model = self.model;
+        let u = self.controls;
+        let kept = match &mut *self.kept {
+            // (at this time and state the controls are the same: see `Kept`)
+            Some(k) if k.is_at(self.time_s, self.state) => k,
+            // an earlier point's: overwritten in place (no copy of a new one)
+            Some(k) => {
+                k.state = *self.state;
+                #[cfg(debug_assertions)]
+                {
+                    k.controls = *u;
+                }
+                k.derivative = None;
+                k.part = model.state_part(self.time_s, self.state, &u.wind_gates);
+                k
+            }
+            None => self.kept.insert(Kept {
+                state: *self.state,
+                #[cfg(debug_assertions)]
+                controls: *u,
+                derivative: None,
+                part: model.state_part(self.time_s, self.state, &u.wind_gates),
+            }),
+        };
+        #[cfg(debug_assertions)]
+        debug_assert!(kept.controls == *u);
+        let forces = needed.intersects(FORCE_OUTPUTS);
+        if forces && !needed.difference(GEAR_OUTPUTS).intersects(FORCE_OUTPUTS) {
+            // the gear loads only: the struts without the aerodynamics
+            model.state_outputs(&kept.part, &kept.state, u, o, needed);
+            let loads = model.gear_loads(&kept.part, &kept.state, u);
+            set_gear_outputs(o, &loads);
+        } else if forces {
+            kept.derivative =
+                Some(model.derivatives_with(&kept.part, &kept.state, u, Some((o, needed)), None));
+        } else {
+            model.state_outputs(&kept.part, &kept.state, u, o, needed);
+        }
     }
 }
 

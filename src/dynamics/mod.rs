@@ -13,5 +13,7 @@ pub mod propulsion;
 pub mod trim;
 pub mod wind;
 
-pub use integrator::{DEFAULT_DT_S, Divergence, Integrator, Simulation, StepHistory};
+pub use integrator::{
+    DEFAULT_DT_S, Divergence, Integrator, Simulation, StateObserver, StepHistory,
+};
 pub use model::{Controls, Environment, Model, N_STATE, Outputs, StateVec};

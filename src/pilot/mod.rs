@@ -108,6 +108,7 @@ impl ObserverRun {
 impl ElementaryObserver {
     /// Observes at `t_s` if an observation is due: `x` is the variable's value,
     /// `goal` the goal now. Returns the error reported.
+    #[inline]
     pub fn observe(
         &self,
         run: &mut ObserverRun,
@@ -214,6 +215,7 @@ impl Task {
     /// When the update of control `k` is due: adds Δ · `rate` to its integrated part
     /// and `offset` (the proportional part) on top, within the task's limits.
     /// Returns its value.
+    #[inline]
     pub fn update(
         &self,
         run: &mut TaskRun,

@@ -86,6 +86,19 @@ struct ActiveTaskControl {
     control: ControlId,
     next_update_s: f64,
     value: f64,
+    /// Its terms in [`Executor::active_feeds`]: `feeds.0..feeds.1`.
+    feeds: (usize, usize),
+}
+
+/// An active elementary observer's term in a task control's update: observer `m`
+/// of process `j`, its gain and action (copies of the scenario's, made with the
+/// lists: a scenario with other values, [`Executor::with_scenario`], lists anew).
+#[derive(Debug, Clone, Copy)]
+struct FeedTerm {
+    j: usize,
+    m: usize,
+    gain: f64,
+    action: Action,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -132,8 +145,9 @@ pub struct Executor<'s> {
     /// A process opened, closed, froze or resumed since arbitration last ran.
     dirty: bool,
     /// The controls of the processes that have opened (each once) that no active process
-    /// sets this step (those keep their last commanded value).
-    taken_over: Vec<ControlId>,
+    /// sets this step, with the last value commanded when they were listed, which they
+    /// keep (each step commands it again).
+    taken_over: Vec<(ControlId, f64)>,
     /// Whether the scenario has W processes (else no command moves a wind gate).
     has_wind: bool,
     /// A process changed state since the lists of what each step walks (`taken_over`,
@@ -142,10 +156,16 @@ pub struct Executor<'s> {
     /// The processes of `other_procs` with something to do in their present state
     /// (active, or closed and resetting a condition: W, R, Y), ascending.
     active_others: Vec<usize>,
+    /// For each active REL or ABS procedure's controls in the order of
+    /// `active_others`: the target (within the control's limits) and the most it
+    /// moves in a step (copies of the scenario's values, made with the lists).
+    procedure_moves: Vec<(f64, f64)>,
     /// The elementary observers of the active observer processes, and the controls
     /// of the active task processes, in the order of work.
     active_observers: Vec<ActiveObserver>,
     active_task_controls: Vec<ActiveTaskControl>,
+    /// The terms of the active observers in the updates of `active_task_controls`.
+    active_feeds: Vec<FeedTerm>,
     /// The earliest next observation of the active observers (−∞: not known, look):
     /// before it, no observer is due and none is looked at.
     next_observation_s: f64,
@@ -153,9 +173,18 @@ pub struct Executor<'s> {
     pending_opens: usize,
     /// The events not recognised for good (ascending: the order of work).
     live_events: Vec<usize>,
+    /// Of those, the ones with something to do at a step as the events stood when it
+    /// began: looked for with their precondition met, or just recognised, or frozen
+    /// (ascending; listed anew after an event changes state).
+    working_events: Vec<usize>,
     /// The entries of `active_observers` with an observation due now (room for all
-    /// of them: no allocation during the run).
+    /// of them: no allocation during the run), their variables, and the earliest next
+    /// observation of the others; `due_listed`: listed at this step, by
+    /// [`Executor::step_reads`], for [`Executor::observe`].
     due_observers: Vec<usize>,
+    due_reads: VarSet,
+    waiting_next_s: f64,
+    due_listed: bool,
     /// For each task process and each of its controls: the (observer process,
     /// elementary observer) pairs that feed it.
     feeds: Vec<Vec<Vec<(usize, usize)>>>,
@@ -176,7 +205,7 @@ pub struct Executor<'s> {
 
 impl<'s> Executor<'s> {
     pub fn new(scenario: &'s Scenario, dt_s: f64) -> Executor<'s> {
-        let feeds = scenario
+        let feeds: Vec<Vec<Vec<(usize, usize)>>> = scenario
             .processes
             .iter()
             .enumerate()
@@ -249,6 +278,9 @@ impl<'s> Executor<'s> {
             ),
             lists_stale: true,
             active_others: Vec::with_capacity(scenario.processes.len()),
+            procedure_moves: Vec::with_capacity(
+                scenario.processes.iter().map(|p| p.controls().len()).sum(),
+            ),
             active_observers: Vec::with_capacity(n_elementary),
             active_task_controls: Vec::with_capacity(
                 scenario
@@ -260,10 +292,20 @@ impl<'s> Executor<'s> {
                     })
                     .sum(),
             ),
+            active_feeds: Vec::with_capacity(
+                feeds
+                    .iter()
+                    .map(|f| f.iter().map(Vec::len).sum::<usize>())
+                    .sum(),
+            ),
             next_observation_s: f64::NEG_INFINITY,
             pending_opens: 0,
             live_events: (0..scenario.events.len()).collect(),
+            working_events: Vec::with_capacity(scenario.events.len()),
             due_observers: Vec::with_capacity(n_elementary),
+            due_reads: VarSet::EMPTY,
+            waiting_next_s: f64::INFINITY,
+            due_listed: false,
             feeds,
         }
     }
@@ -285,14 +327,21 @@ impl<'s> Executor<'s> {
             dirty: self.dirty,
             taken_over: self.taken_over.clone(),
             has_wind: self.has_wind,
-            lists_stale: self.lists_stale,
+            // (the lists copy some of the scenario's values: made anew from the new one)
+            lists_stale: true,
             active_others: self.active_others.clone(),
+            procedure_moves: self.procedure_moves.clone(),
             active_observers: self.active_observers.clone(),
             active_task_controls: self.active_task_controls.clone(),
+            active_feeds: self.active_feeds.clone(),
             next_observation_s: self.next_observation_s,
             pending_opens: self.pending_opens,
             live_events: self.live_events.clone(),
+            working_events: self.working_events.clone(),
             due_observers: self.due_observers.clone(),
+            due_reads: self.due_reads,
+            waiting_next_s: self.waiting_next_s,
+            due_listed: false,
             feeds: self.feeds.clone(),
             observer_procs: self.observer_procs.clone(),
             task_procs: self.task_procs.clone(),
@@ -375,45 +424,37 @@ impl<'s> Executor<'s> {
         // the events looked for and the observers due together (each then reads its own)
         if std::mem::take(&mut self.events_changed) {
             self.looked_for_reads = self.events_reads();
+            self.list_working_events();
         }
         let reads = self.step_reads(t);
         if !reads.is_empty() {
             obs.values_of(reads);
         }
-        // 1. events
+        // 1. events: those with something to do; after a recognition the rest in order,
+        // as its recognition may meet their precondition at this very step
         let mut recognized_now = false;
         let mut recognized_for_good = false;
-        for w in 0..self.live_events.len() {
-            let i = self.live_events[w];
-            let e = &sc.events[i];
-            let st = self.events[i].state;
-            let pre = e.if_event.is_none_or(|j| self.events[j].happened());
-            if st == EventState::Recognized || (st == EventState::NotRecognized && !pre) {
-                // recognised for good, or not looked for yet: nothing to do
-                // (event::update would return at once)
-                continue;
-            }
-            // only an event looked for with its precondition met reads its variables
-            let looked_for = st == EventState::NotRecognized;
-            let o = obs.values_of(if looked_for {
-                self.event_reads[i]
-            } else {
-                VarSet::EMPTY
-            });
-            let just = event::update(e, &mut self.events[i], t, o, pre, self.half_step_s);
-            self.events_changed |= self.events[i].state != st;
-            recognized_for_good |= self.events[i].state == EventState::Recognized;
+        let mut w = 0;
+        while w < self.working_events.len() {
+            let i = self.working_events[w];
+            w += 1;
+            // (a working event's precondition is met)
+            let (just, for_good) = self.update_event(i, t, obs, true);
+            recognized_for_good |= for_good;
             if just {
                 recognized_now = true;
-                self.log.events.push(Recognition {
-                    event: e.id.clone(),
-                    name: e.name.clone(),
-                    time_s: t,
-                    memorized: e.memorize.iter().map(|v| (*v, o[*v as usize])).collect(),
-                });
-                if e.stop && self.stop.is_none() {
-                    self.stop = Some((e.id.clone(), t));
+                for v in 0..self.live_events.len() {
+                    let k = self.live_events[v];
+                    if k > i {
+                        let pre = sc.events[k]
+                            .if_event
+                            .is_none_or(|j| self.events[j].happened());
+                        let (just, for_good) = self.update_event(k, t, obs, pre);
+                        recognized_for_good |= for_good;
+                        recognized_now |= just;
+                    }
                 }
+                break;
             }
         }
         if recognized_for_good {
@@ -433,12 +474,12 @@ impl<'s> Executor<'s> {
         }
         // 4. the command: what each step walks is listed anew only after a change of state
         if self.lists_stale {
-            self.make_lists(t, previous);
+            self.make_lists(t, previous, model);
         }
         // controls a process has taken over keep their last commanded value when it
         // closes (or is frozen); those an active process sets below are not listed
-        for c in &self.taken_over {
-            c.set(cmd, c.get(previous));
+        for (c, value) in &self.taken_over {
+            c.set(cmd, *value);
         }
         cmd.rain = previous.rain;
         cmd.runway_mu = previous.runway_mu;
@@ -448,6 +489,8 @@ impl<'s> Executor<'s> {
         }
         let limits = &model.aircraft.controls;
         let mut yaw_damper = 0.0;
+        // the next entry of `procedure_moves`
+        let mut moves = 0;
         for i in 0..self.active_others.len() {
             let k = self.active_others[i];
             let p = &sc.processes[k];
@@ -495,13 +538,8 @@ impl<'s> Executor<'s> {
                         let current = c.get(previous);
                         let value = match mode {
                             Mode::Abs | Mode::Rel => {
-                                let target = if *mode == Mode::Rel {
-                                    self.procs[k].values[j] + goal
-                                } else {
-                                    *goal
-                                };
-                                let target = c.limit(limits).clamp(target);
-                                let step = rates_per_s[j] * dt;
+                                let (target, step) = self.procedure_moves[moves];
+                                moves += 1;
                                 let v = current + (target - current).clamp(-step, step);
                                 reached &= (v - target).abs() <= 1e-12;
                                 v
@@ -556,6 +594,7 @@ impl<'s> Executor<'s> {
                 _ => {}
             }
         }
+        debug_assert_eq!(moves, self.procedure_moves.len());
         // observers observe (those with an observation due: the others would only
         // repeat their error); tasks move their controls
         if t + self.half_step_s >= self.next_observation_s {
@@ -572,16 +611,11 @@ impl<'s> Executor<'s> {
                     continue;
                 };
                 let (mut rate, mut offset) = (0.0, 0.0);
-                for &(j, m) in &self.feeds[k][ci] {
-                    if self.procs[j].state() != ProcessState::Active {
-                        continue;
-                    }
-                    if let Kind::Observer(list) = &sc.processes[j].kind {
-                        let u = list[m].gain * self.procs[j].observers[m].error;
-                        match list[m].action {
-                            Action::Integral => rate += u,
-                            Action::Proportional => offset += u,
-                        }
+                for f in &self.active_feeds[tc.feeds.0..tc.feeds.1] {
+                    let u = f.gain * self.procs[f.j].observers[f.m].error;
+                    match f.action {
+                        Action::Integral => rate += u,
+                        Action::Proportional => offset += u,
                     }
                 }
                 // the task's limits lie inside the aircraft's
@@ -596,6 +630,67 @@ impl<'s> Executor<'s> {
             tc.control.set(cmd, v);
         }
         cmd.rudder = limits.rudder.clamp(cmd.rudder + yaw_damper);
+    }
+
+    /// Event `i` at `t`, as the events stand now (`pre`: whether its precondition is
+    /// met, its if-event recognised): nothing if it is recognised for good or not
+    /// looked for yet, else its life cycle ([`event::update`]), with its recognition
+    /// logged. Returns whether it was just recognised, and whether it is now
+    /// recognised for good.
+    fn update_event(
+        &mut self,
+        i: usize,
+        t: f64,
+        obs: &mut impl Observation,
+        pre: bool,
+    ) -> (bool, bool) {
+        let sc = self.scenario;
+        let e = &sc.events[i];
+        let st = self.events[i].state;
+        debug_assert_eq!(pre, e.if_event.is_none_or(|j| self.events[j].happened()));
+        if st == EventState::Recognized || (st == EventState::NotRecognized && !pre) {
+            // recognised for good, or not looked for yet: nothing to do
+            // (event::update would return at once)
+            return (false, false);
+        }
+        // only an event looked for with its precondition met reads its variables
+        let looked_for = st == EventState::NotRecognized;
+        let o = obs.values_of(if looked_for {
+            self.event_reads[i]
+        } else {
+            VarSet::EMPTY
+        });
+        let just = event::update(e, &mut self.events[i], t, o, pre, self.half_step_s);
+        self.events_changed |= self.events[i].state != st;
+        if just {
+            self.log.events.push(Recognition {
+                event: e.id.clone(),
+                name: e.name.clone(),
+                time_s: t,
+                memorized: e.memorize.iter().map(|v| (*v, o[*v as usize])).collect(),
+            });
+            if e.stop && self.stop.is_none() {
+                self.stop = Some((e.id.clone(), t));
+            }
+        }
+        (just, self.events[i].state == EventState::Recognized)
+    }
+
+    /// Lists the events with something to do ([`Executor::update_event`] would do more
+    /// than return): not recognised for good, and looked for with the precondition met
+    /// unless already recognised (a precondition once met stays met).
+    fn list_working_events(&mut self) {
+        let sc = self.scenario;
+        self.working_events.clear();
+        for &i in &self.live_events {
+            let st = self.events[i].state;
+            let pre = sc.events[i]
+                .if_event
+                .is_none_or(|j| self.events[j].happened());
+            if st != EventState::Recognized && (st != EventState::NotRecognized || pre) {
+                self.working_events.push(i);
+            }
+        }
     }
 
     /// Step 2 of [`Executor::command`]: processes open when their source event is
@@ -675,14 +770,14 @@ impl<'s> Executor<'s> {
     /// observers and the controls of the active tasks (the lists have room for all: no
     /// allocation). A task that has just become active starts from the controls'
     /// present values (`previous`).
-    fn make_lists(&mut self, t: f64, previous: &Controls) {
+    fn make_lists(&mut self, t: f64, previous: &Controls, model: &Model) {
         let sc = self.scenario;
         self.taken_over.clear();
         for (k, p) in sc.processes.iter().enumerate() {
             if self.procs[k].state() != ProcessState::NotOpen {
                 for c in p.controls() {
-                    if !self.taken_over.contains(c) {
-                        self.taken_over.push(*c);
+                    if !self.taken_over.iter().any(|(held, _)| held == c) {
+                        self.taken_over.push((*c, c.get(previous)));
                     }
                 }
             }
@@ -690,13 +785,14 @@ impl<'s> Executor<'s> {
         // an active process of those that drive controls (procedure, control history,
         // control freeze, task) sets each of its controls at every step, over the held value
         let procs = &self.procs;
-        self.taken_over.retain(|c| {
+        self.taken_over.retain(|(c, _)| {
             !sc.processes
                 .iter()
                 .zip(procs)
                 .any(|(p, run)| run.state() == ProcessState::Active && p.controls().contains(c))
         });
         self.active_others.clear();
+        self.procedure_moves.clear();
         for &k in &self.other_procs {
             let acts = match self.procs[k].state() {
                 ProcessState::Active => true,
@@ -709,6 +805,28 @@ impl<'s> Executor<'s> {
             };
             if acts {
                 self.active_others.push(k);
+            }
+            if let (
+                ProcessState::Active,
+                Kind::Procedure {
+                    controls,
+                    mode: mode @ (Mode::Abs | Mode::Rel),
+                    goal,
+                    rates_per_s,
+                },
+            ) = (self.procs[k].state(), &sc.processes[k].kind)
+            {
+                let limits = &model.aircraft.controls;
+                for (j, c) in controls.iter().enumerate() {
+                    let target = if *mode == Mode::Rel {
+                        self.procs[k].values[j] + goal
+                    } else {
+                        *goal
+                    };
+                    let target = c.limit(limits).clamp(target);
+                    let step = rates_per_s[j] * (2.0 * self.half_step_s);
+                    self.procedure_moves.push((target, step));
+                }
             }
         }
         self.active_observers.clear();
@@ -727,6 +845,7 @@ impl<'s> Executor<'s> {
             }
         }
         self.active_task_controls.clear();
+        self.active_feeds.clear();
         for &k in &self.task_procs {
             let (Kind::Task(task), ProcessState::Active) =
                 (&sc.processes[k].kind, self.procs[k].state())
@@ -739,16 +858,31 @@ impl<'s> Executor<'s> {
             }
             let run = &self.procs[k].task;
             for (ci, c) in task.controls.iter().enumerate() {
+                let from = self.active_feeds.len();
+                for &(j, m) in &self.feeds[k][ci] {
+                    if let (Kind::Observer(list), ProcessState::Active) =
+                        (&sc.processes[j].kind, self.procs[j].state())
+                    {
+                        self.active_feeds.push(FeedTerm {
+                            j,
+                            m,
+                            gain: list[m].gain,
+                            action: list[m].action,
+                        });
+                    }
+                }
                 self.active_task_controls.push(ActiveTaskControl {
                     k,
                     ci,
                     control: *c,
                     next_update_s: run.next_update_s[ci],
                     value: run.values[ci],
+                    feeds: (from, self.active_feeds.len()),
                 });
             }
         }
         self.next_observation_s = f64::NEG_INFINITY;
+        self.due_listed = false;
         self.lists_stale = false;
     }
 
@@ -774,29 +908,21 @@ impl<'s> Executor<'s> {
     /// and those its observers due read, as far as the lists of the step are known
     /// (after a change of state the observers that open ask for theirs when they observe).
     #[inline]
-    fn step_reads(&self, t: f64) -> VarSet {
-        let mut reads = self.looked_for_reads;
+    fn step_reads(&mut self, t: f64) -> VarSet {
         let due_by = t + self.half_step_s;
         if !self.lists_stale && due_by >= self.next_observation_s {
-            for a in &self.active_observers {
-                // what `ObserverRun::waits` says (a NaN time waits for nothing)
-                let waits = due_by < a.next_s;
-                if !waits {
-                    reads.insert(a.variable);
-                }
-            }
+            self.list_due_observers(due_by);
+            self.looked_for_reads.union(self.due_reads)
+        } else {
+            self.looked_for_reads
         }
-        reads
     }
 
-    /// The active observers with an observation due at `t` observe (the variables of
-    /// all of them asked for at once); the earliest next observation is kept.
-    fn observe(&mut self, t: f64, obs: &mut impl Observation) {
-        let sc = self.scenario;
-        let due_by = t + self.half_step_s;
+    /// Lists the active observers with an observation due by `due_by`, their variables,
+    /// and the earliest next observation of the others.
+    fn list_due_observers(&mut self, due_by: f64) {
         let mut due = VarSet::EMPTY;
         self.due_observers.clear();
-        // the earliest next observation: of those waiting here, of those due once observed
         let mut next_s = f64::INFINITY;
         for (i, a) in self.active_observers.iter().enumerate() {
             // what `ObserverRun::waits` says (a NaN time waits for nothing)
@@ -808,8 +934,23 @@ impl<'s> Executor<'s> {
                 self.due_observers.push(i);
             }
         }
+        self.due_reads = due;
+        self.waiting_next_s = next_s;
+        self.due_listed = true;
+    }
+
+    /// The active observers with an observation due at `t` observe (the variables of
+    /// all of them asked for at once); the earliest next observation is kept.
+    fn observe(&mut self, t: f64, obs: &mut impl Observation) {
+        let sc = self.scenario;
+        if !std::mem::take(&mut self.due_listed) {
+            self.list_due_observers(t + self.half_step_s);
+            self.due_listed = false;
+        }
+        // the earliest next observation: of those waiting here, of those due once observed
+        let mut next_s = self.waiting_next_s;
         if !self.due_observers.is_empty() {
-            let o = obs.values_of(due);
+            let o = obs.values_of(self.due_reads);
             for d in 0..self.due_observers.len() {
                 let i = self.due_observers[d];
                 let (k, j) = (self.active_observers[i].k, self.active_observers[i].j);
@@ -880,7 +1021,15 @@ impl<'s> Executor<'s> {
     }
 
     /// After a step: hold the frozen state variables (virtual freezing).
+    #[inline]
     pub fn freeze_states(&self, sim: &mut Simulation<'_>) {
+        // (most scenarios freeze none: no call then)
+        if !self.state_freeze_procs.is_empty() {
+            self.hold_frozen_states(sim);
+        }
+    }
+
+    fn hold_frozen_states(&self, sim: &mut Simulation<'_>) {
         for &k in &self.state_freeze_procs {
             let p = &self.scenario.processes[k];
             if self.procs[k].state() != ProcessState::Active {

@@ -272,6 +272,7 @@ impl ResolvedSchedule {
 
     /// Sets every scheduled control of `c` to its value at time `t` (the others are
     /// left as they are): [`ResolvedSchedule::command`] in place.
+    #[inline]
     pub fn set_controls(&self, t: f64, c: &mut Controls) {
         for (s, v0, base) in &self.segments {
             if s.start_s <= t {

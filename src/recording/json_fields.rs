@@ -188,21 +188,20 @@ impl JsonWant {
     /// Reads the wanted fields of one message in one pass, or `None` when
     /// the DOM must decide (see the module doc).
     pub fn read<'d>(&self, data: &'d [u8], paths: usize) -> Option<JsonMessage<'d>> {
-        let mut fields = Vec::new();
-        let stamp_s = self.read_into(data, paths, &mut fields)?;
+        let mut fields: Vec<_> = (0..paths).map(|_| None).collect();
+        let stamp_s = self.read_into(data, &mut fields)?;
         Some(JsonMessage { stamp_s, fields })
     }
 
-    /// [`read`](Self::read) into a reused vector of the `paths` fields;
+    /// [`read`](Self::read) into reused slots, one per path (a prefix of
+    /// a buffer kept from message to message: no allocation, no resizing);
     /// `Some(stamp)` when it answers.
     pub fn read_into<'d>(
         &self,
         data: &'d [u8],
-        paths: usize,
-        fields: &mut Vec<Option<JsonField<'d>>>,
+        fields: &mut [Option<JsonField<'d>>],
     ) -> Option<Option<f64>> {
-        fields.clear();
-        fields.resize(paths, None);
+        fields.fill(None);
         let mut sc = Scanner { b: data, i: 0 };
         sc.ws();
         let mut stamp = Stamp {
@@ -229,17 +228,12 @@ const MAX_DEPTH: usize = 100;
 /// range like one with an exponent (a long integer can overflow f64).
 const LONG_NUMBER: usize = 300;
 
-/// A number's text and, when its decimal significand (at most 19 digits) is
-/// at most 2^53 and its power of ten at most 22, its value: then both are
-/// exact in binary and one division or multiplication rounds correctly, the
-/// value every correct parser (serde_json's included) gives. Otherwise
-/// serde_json converts the text.
-struct NumberToken<'d> {
-    text: &'d [u8],
-    exact: Option<f64>,
-}
-
-/// 2^53: every integer up to it is exact in an f64.
+/// 2^53: every integer up to it is exact in an f64. A number whose decimal
+/// significand (at most 19 digits) is at most this and whose power of ten is
+/// at most 22 is converted by one multiplication or division of two exact
+/// operands, which rounds correctly: the value every correct parser
+/// (serde_json's included) gives. Other numbers are converted by serde_json
+/// from their text.
 const MAX_EXACT_INTEGER: u64 = 1 << 53;
 
 /// The powers of ten exact in an f64.
@@ -260,6 +254,124 @@ const STRING_STOP: [bool; 256] = {
     t
 };
 
+/// A byte repeated in each of a word's eight bytes.
+const fn bytes8(c: u8) -> u64 {
+    u64::from_le_bytes([c; 8])
+}
+
+/// The high bit of each byte of `word` (eight message bytes, the first in
+/// the low byte) that is a [`STRING_STOP`] byte, and possibly of bytes after
+/// the first such one: the lowest set bit marks the first stop byte exactly.
+/// (Each test below is exact for the bytes before its own first hit, where
+/// no borrow runs: `w - 0x01…` & `!w` flags a zero byte, `w - 0x20…` & `!w`
+/// a byte below 0x20, the byte's own high bit one of 0x80 and above.)
+#[inline]
+fn stop_bits(word: u64) -> u64 {
+    const ONES: u64 = bytes8(0x01);
+    let quote = word ^ bytes8(b'"');
+    let backslash = word ^ bytes8(b'\\');
+    let zero_quote = quote.wrapping_sub(ONES) & !quote;
+    let zero_backslash = backslash.wrapping_sub(ONES) & !backslash;
+    let control = word.wrapping_sub(bytes8(0x20)) & !word;
+    (zero_quote | zero_backslash | control | word) & bytes8(0x80)
+}
+
+/// The end of the run of decimal digits of `b` from `i`, each appended to
+/// `significand` (wrapping past 19 digits).
+#[inline]
+fn digits_at(b: &[u8], mut i: usize, significand: &mut u64) -> usize {
+    while let Some(&c) = b.get(i) {
+        let d = c.wrapping_sub(b'0');
+        if d > 9 {
+            break;
+        }
+        *significand = significand.wrapping_mul(10).wrapping_add(u64::from(d));
+        i += 1;
+    }
+    i
+}
+
+/// The high bit of each byte of `word` that is not an ASCII digit (exact
+/// byte by byte: with `a` the byte xor `'0'`, `(a & 0x7f) + 0x76` carries
+/// into the high bit when `a & 0x7f` is 10 or more, and never into the next
+/// byte).
+#[inline]
+fn non_digit_bits(word: u64) -> u64 {
+    let a = word ^ bytes8(b'0');
+    (((a & bytes8(0x7f)).wrapping_add(bytes8(0x76))) | a) & bytes8(0x80)
+}
+
+/// The end of the run of decimal digits of `b` from `i`: eight bytes at a
+/// time while there are eight, then byte by byte.
+#[inline(always)]
+fn skip_digits_at(b: &[u8], mut i: usize) -> usize {
+    while let Some(w) = b.get(i..i.saturating_add(8)) {
+        let mut bytes = [0u8; 8];
+        bytes.copy_from_slice(w);
+        let n = (non_digit_bits(u64::from_le_bytes(bytes)).trailing_zeros() / 8) as usize;
+        i += n;
+        if n < 8 {
+            return i;
+        }
+    }
+    while let Some(c) = b.get(i) {
+        if !c.is_ascii_digit() {
+            break;
+        }
+        i += 1;
+    }
+    i
+}
+
+/// Whether `a` and `b` hold the same bytes (a message's key against a
+/// wanted one): from 8 bytes on, compared a word at a time (the last word
+/// overlapping the one before) rather than by a call of `memcmp`.
+#[inline]
+fn same_bytes(a: &[u8], b: &[u8]) -> bool {
+    let n = a.len();
+    if n != b.len() {
+        return false;
+    }
+    if n < 8 {
+        return a == b;
+    }
+    let word = |s: &[u8], i: usize| {
+        let mut bytes = [0u8; 8];
+        bytes.copy_from_slice(&s[i..i + 8]);
+        u64::from_le_bytes(bytes)
+    };
+    let mut i = 0;
+    while i + 8 < n {
+        if word(a, i) != word(b, i) {
+            return false;
+        }
+        i += 8;
+    }
+    word(a, n - 8) == word(b, n - 8)
+}
+
+/// How many bytes of `s` come before its first [`STRING_STOP`] byte (all of
+/// them when it has none): eight at a time, then byte by byte.
+#[inline]
+fn plain_run(s: &[u8]) -> usize {
+    let mut words = s.chunks_exact(8);
+    let mut run = 0;
+    for w in words.by_ref() {
+        let mut bytes = [0u8; 8];
+        bytes.copy_from_slice(w);
+        let stops = stop_bits(u64::from_le_bytes(bytes));
+        if stops != 0 {
+            return run + (stops.trailing_zeros() / 8) as usize;
+        }
+        run += 8;
+    }
+    run + words
+        .remainder()
+        .iter()
+        .position(|&c| STRING_STOP[usize::from(c)])
+        .unwrap_or(words.remainder().len())
+}
+
 /// A strict scanner of one JSON text (RFC 8259 grammar) over the message
 /// bytes: it reads the wanted keys and validates everything it skips, so
 /// that it answers only where serde_json's DOM would give the same. Numbers
@@ -270,8 +382,13 @@ struct Scanner<'d> {
 }
 
 impl<'d> Scanner<'d> {
+    #[inline]
     fn ws(&mut self) {
-        while let Some(b' ' | b'\n' | b'\r' | b'\t') = self.b.get(self.i) {
+        // (compact JSON has none: one comparison when the next byte is a token)
+        while let Some(&c) = self.b.get(self.i) {
+            if c > b' ' || !matches!(c, b' ' | b'\n' | b'\r' | b'\t') {
+                break;
+            }
             self.i += 1;
         }
     }
@@ -287,20 +404,35 @@ impl<'d> Scanner<'d> {
     /// A string at `"`: its bytes (valid UTF-8) when it holds no escape,
     /// `Err(())` when it holds valid escapes (the caller decides), `None`
     /// when invalid (or a `\u` escape, left to serde_json: surrogate rules).
+    /// The usual string, printable ASCII without escapes, is one plain run
+    /// up to its closing quote; anything else is read by
+    /// [`string_slow`](Self::string_slow).
+    #[inline]
     fn string(&mut self) -> Option<Result<&'d [u8], ()>> {
+        if self.peek()? != b'"' {
+            return None;
+        }
+        let rest = self.b.get(self.i + 1..)?;
+        let run = plain_run(rest);
+        if let (Some(b'"'), Some(text)) = (rest.get(run), rest.get(..run)) {
+            self.i += run + 2;
+            return Some(Ok(text));
+        }
+        self.string_slow()
+    }
+
+    /// [`string`](Self::string) for a string with escapes, control or
+    /// non-ASCII bytes, or unterminated.
+    #[inline(never)]
+    fn string_slow(&mut self) -> Option<Result<&'d [u8], ()>> {
         self.eat(b'"')?;
         let start = self.i;
         let mut escaped = false;
         let mut ascii = true;
         loop {
             // the plain run up to the next quote, backslash, control or non-ASCII byte
-            let run = self
-                .b
-                .get(self.i..)?
-                .iter()
-                .position(|&c| STRING_STOP[usize::from(c)])?;
-            self.i += run;
-            match self.b[self.i] {
+            self.i += plain_run(self.b.get(self.i..)?);
+            match *self.b.get(self.i)? {
                 b'"' => break,
                 b'\\' => {
                     escaped = true;
@@ -323,94 +455,70 @@ impl<'d> Scanner<'d> {
         Some(if escaped { Err(()) } else { Ok(text) })
     }
 
-    /// A number token (grammar checked), with its value when the decimal
-    /// is exact in binary arithmetic (see [`NumberToken`]).
-    fn number_token(&mut self) -> Option<NumberToken<'d>> {
+    /// A number's value as serde_json reads it (`None`: not a number token,
+    /// or out of range). The grammar is checked here; the value is computed
+    /// here when the decimal is exact in binary arithmetic (see
+    /// [`MAX_EXACT_INTEGER`]), else by serde_json from the token's text.
+    #[inline(always)]
+    fn number(&mut self) -> Option<f64> {
+        let b = self.b;
         let start = self.i;
-        let negative = self.eat(b'-').is_some();
+        let negative = b.get(start) == Some(&b'-');
+        let int_start = start + usize::from(negative);
         // the significant digits as an integer (exact while at most 19)
         let mut significand = 0u64;
-        let mut digit_count = 0usize;
-        match self.peek()? {
-            b'0' => {
-                self.i += 1;
-                digit_count = 1;
-            }
-            b'1'..=b'9' => digit_count += self.digits(&mut significand),
+        let mut i = match b.get(int_start) {
+            Some(b'0') => int_start + 1,
+            Some(b'1'..=b'9') => digits_at(b, int_start, &mut significand),
             _ => return None,
-        }
-        let mut fraction_digits = 0usize;
-        if self.eat(b'.').is_some() {
-            fraction_digits = self.digits(&mut significand);
+        };
+        let mut digit_count = i - int_start;
+        let mut fraction_digits = 0;
+        if b.get(i) == Some(&b'.') {
+            let from = i + 1;
+            i = digits_at(b, from, &mut significand);
+            fraction_digits = i - from;
             (fraction_digits > 0).then_some(())?;
             digit_count += fraction_digits;
         }
-        let mut exponent: Option<i64> = Some(0);
-        if let Some(b'e' | b'E') = self.peek() {
-            self.i += 1;
-            let minus = match self.peek() {
-                Some(b'-') => {
-                    self.i += 1;
-                    true
+        // the explicit exponent (`None` beyond i64: serde_json decides)
+        let mut exponent = Some(0i64);
+        if let Some(b'e' | b'E') = b.get(i) {
+            i += 1;
+            let minus = b.get(i) == Some(&b'-');
+            if let Some(b'-' | b'+') = b.get(i) {
+                i += 1;
+            }
+            let from = i;
+            let mut e = Some(0i64);
+            while let Some(&c) = b.get(i) {
+                let d = c.wrapping_sub(b'0');
+                if d > 9 {
+                    break;
                 }
-                Some(b'+') => {
-                    self.i += 1;
-                    false
-                }
-                _ => false,
-            };
-            let rest = self.b.get(self.i..).unwrap_or_default();
-            let n = rest.iter().take_while(|c| c.is_ascii_digit()).count();
-            (n > 0).then_some(())?;
-            exponent = std::str::from_utf8(&rest[..n])
-                .ok()
-                .and_then(|t| t.parse::<i64>().ok())
-                .map(|e| if minus { -e } else { e });
-            self.i += n;
+                e = e
+                    .and_then(|e| e.checked_mul(10))
+                    .and_then(|e| e.checked_add(i64::from(d)));
+                i += 1;
+            }
+            (i > from).then_some(())?;
+            exponent = e.map(|e| if minus { -e } else { e });
         }
+        self.i = i;
+        let text = &b[start..i];
         let power = exponent.and_then(|e| e.checked_sub(i64::try_from(fraction_digits).ok()?));
-        let exact = match power {
-            Some(p) if digit_count <= 19 && significand <= MAX_EXACT_INTEGER => {
-                let x = significand as f64;
-                let x = match usize::try_from(p.unsigned_abs())
-                    .ok()
-                    .and_then(|k| POW10.get(k))
-                {
-                    Some(&pow) if p >= 0 => Some(x * pow),
-                    Some(&pow) => Some(x / pow),
-                    None => None,
-                };
-                x.map(|x| if negative { -x } else { x })
-            }
-            _ => None,
-        };
-        Some(NumberToken {
-            text: &self.b[start..self.i],
-            exact,
-        })
-    }
-
-    /// A run of decimal digits, appended to `significand` (wrapping past 19
-    /// digits); returns how many.
-    fn digits(&mut self, significand: &mut u64) -> usize {
-        let start = self.i;
-        while let Some(&c) = self.b.get(self.i) {
-            let d = c.wrapping_sub(b'0');
-            if d > 9 {
-                break;
-            }
-            *significand = significand.wrapping_mul(10).wrapping_add(u64::from(d));
-            self.i += 1;
+        if let Some(p) = power
+            && digit_count <= 19
+            && significand <= MAX_EXACT_INTEGER
+            && let Some(&pow) = usize::try_from(p.unsigned_abs())
+                .ok()
+                .and_then(|k| POW10.get(k))
+        {
+            let x = significand as f64;
+            let x = if p >= 0 { x * pow } else { x / pow };
+            return Some(if negative { -x } else { x });
         }
-        self.i - start
-    }
-
-    /// A number's value as serde_json reads it (`None`: out of range).
-    fn number(&mut self) -> Option<f64> {
-        let token = self.number_token()?;
-        token
-            .exact
-            .or_else(|| serde_json::from_slice::<f64>(token.text).ok())
+        serde_json::from_slice::<f64>(text).ok()
     }
 
     fn literal(&mut self, word: &[u8]) -> Option<()> {
@@ -427,12 +535,12 @@ impl<'d> Scanner<'d> {
                 self.members(|s| {
                     let _escaped_or_not = s.string()?;
                     s.colon()?;
-                    s.skip_value(depth)
+                    s.skip_item(depth)
                 })
             }
             b'[' => {
                 let depth = self.deeper(depth)?;
-                self.sequence(b'[', b']', |s| s.skip_value(depth))
+                self.sequence(b'[', b']', |s| s.skip_item(depth))
             }
             b't' => self.literal(b"true"),
             b'f' => self.literal(b"false"),
@@ -441,45 +549,54 @@ impl<'d> Scanner<'d> {
         }
     }
 
-    /// Passes over a number token, checking its grammar as
-    /// [`number_token`](Self::number_token) does but without computing its
-    /// value; only an exponent or a very long number can be out of range,
-    /// and such a token is checked by serde_json (which accepts every value
-    /// `number_token` finds exact, all of them in range).
-    fn skip_number(&mut self) -> Option<()> {
-        let start = self.i;
-        let _minus = self.eat(b'-');
+    /// [`skip_value`](Self::skip_value) for a member's value or an
+    /// element, the usual leaves (strings, numbers) without the recursive
+    /// call.
+    #[inline(always)]
+    fn skip_item(&mut self, depth: usize) -> Option<()> {
         match self.peek()? {
-            b'0' => self.i += 1,
-            b'1'..=b'9' => {
-                self.skip_digits();
-            }
-            _ => return None,
+            b'"' => self.string().map(|_| ()),
+            b'-' | b'0'..=b'9' => self.skip_number(),
+            _ => self.skip_value(depth),
         }
-        if self.eat(b'.').is_some() {
-            (self.skip_digits() > 0).then_some(())?;
-        }
-        let mut exponent = false;
-        if let Some(b'e' | b'E') = self.peek() {
-            exponent = true;
-            self.i += 1;
-            if let Some(b'-' | b'+') = self.peek() {
-                self.i += 1;
-            }
-            (self.skip_digits() > 0).then_some(())?;
-        }
-        if exponent || self.i - start > LONG_NUMBER {
-            serde_json::from_slice::<f64>(&self.b[start..self.i]).ok()?;
-        }
-        Some(())
     }
 
-    /// Passes over a run of decimal digits; returns how many.
-    fn skip_digits(&mut self) -> usize {
-        let rest = self.b.get(self.i..).unwrap_or_default();
-        let n = rest.iter().take_while(|c| c.is_ascii_digit()).count();
-        self.i += n;
-        n
+    /// Passes over a number token, checking its grammar as
+    /// [`number`](Self::number) does but without computing its value; only
+    /// an exponent or a very long number can be out of range, and such a
+    /// token is checked by serde_json (which accepts every value `number`
+    /// finds exact, all of them in range).
+    #[inline(always)]
+    fn skip_number(&mut self) -> Option<()> {
+        let b = self.b;
+        let start = self.i;
+        let int_start = start + usize::from(b.get(start) == Some(&b'-'));
+        let mut i = match b.get(int_start) {
+            Some(b'0') => int_start + 1,
+            Some(b'1'..=b'9') => skip_digits_at(b, int_start),
+            _ => return None,
+        };
+        if b.get(i) == Some(&b'.') {
+            let from = i + 1;
+            i = skip_digits_at(b, from);
+            (i > from).then_some(())?;
+        }
+        let mut exponent = false;
+        if let Some(b'e' | b'E') = b.get(i) {
+            exponent = true;
+            i += 1;
+            if let Some(b'-' | b'+') = b.get(i) {
+                i += 1;
+            }
+            let from = i;
+            i = skip_digits_at(b, from);
+            (i > from).then_some(())?;
+        }
+        self.i = i;
+        if exponent || i - start > LONG_NUMBER {
+            serde_json::from_slice::<f64>(&b[start..i]).ok()?;
+        }
+        Some(())
     }
 
     fn deeper(&self, depth: usize) -> Option<usize> {
@@ -540,7 +657,11 @@ impl<'d> Scanner<'d> {
             // an escaped key may spell a wanted one: the DOM decides
             let key = s.string()?.ok()?;
             s.colon()?;
-            let Some(k) = want.keys.iter().position(|(w, _)| w.as_bytes() == key) else {
+            let Some(k) = want
+                .keys
+                .iter()
+                .position(|(w, _)| same_bytes(w.as_bytes(), key))
+            else {
                 return s.skip_value(depth);
             };
             if seen & (1 << k) != 0 {
@@ -550,9 +671,15 @@ impl<'d> Scanner<'d> {
             match &want.keys[k].1 {
                 WantNode::Field(js) => {
                     let v = s.field()?;
-                    for &j in js {
+                    if let [j] = js[..] {
                         if let Some(slot) = fields.get_mut(j) {
-                            *slot = Some(v.clone());
+                            *slot = Some(v);
+                        }
+                    } else {
+                        for &j in js {
+                            if let Some(slot) = fields.get_mut(j) {
+                                *slot = Some(v.clone());
+                            }
                         }
                     }
                 }
@@ -564,6 +691,7 @@ impl<'d> Scanner<'d> {
     }
 
     /// A wanted value: a number, a plain string or null (anything else declines).
+    #[inline(always)]
     fn field(&mut self) -> Option<JsonField<'d>> {
         match self.peek()? {
             b'n' => self.literal(b"null").map(|_| JsonField::Null),
@@ -679,6 +807,122 @@ mod tests {
         assert_eq!(m.fields[1], Some(JsonField::Number(-3.0)));
         assert_eq!(m.fields[2], Some(JsonField::Text("FLAPS 15".into())));
         assert_eq!(m.fields[3], m.fields[0]);
+    }
+
+    /// The word-at-a-time scans find what the byte loops find: every byte
+    /// value at every position of a word (and past it), behind every kind
+    /// of byte, and random runs of the bytes that matter.
+    #[test]
+    fn word_scans_agree_with_byte_scans() {
+        let string_run = |s: &[u8]| {
+            s.iter()
+                .position(|&c| STRING_STOP[usize::from(c)])
+                .unwrap_or(s.len())
+        };
+        let digit_run = |s: &[u8]| s.iter().take_while(|c| c.is_ascii_digit()).count();
+        let check = |s: &[u8]| {
+            assert_eq!(plain_run(s), string_run(s), "{s:?}");
+            for from in 0..=s.len() {
+                assert_eq!(
+                    skip_digits_at(s, from),
+                    from + digit_run(&s[from..]),
+                    "{s:?}"
+                );
+            }
+        };
+        for fill in [b'a', b'7', b' ', 0x7f, 0xc3, 0x1f, b'"'] {
+            for at in 0..20 {
+                for c in 0..=255u8 {
+                    let mut s = vec![fill; 20];
+                    s[at] = c;
+                    check(&s);
+                    check(&s[..at + 1]);
+                }
+            }
+        }
+        let alphabet = b"0123456789\"\\\x00\x1f\x20\x7f\x80\xbf\xff/:.eE-+az";
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for _ in 0..20_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let len = (state % 40) as usize;
+            let s: Vec<u8> = (0..len)
+                .map(|k| alphabet[((state >> (k % 8 * 8)) as usize + k) % alphabet.len()])
+                .collect();
+            check(&s);
+        }
+        // keys of every length, equal and differing at each byte
+        for n in 0..40usize {
+            let a: Vec<u8> = (0..n).map(|k| b'a' + (k % 26) as u8).collect();
+            assert!(same_bytes(&a, &a.clone()));
+            assert!(!same_bytes(&a, &a[..n.saturating_sub(1)]) || n == 0);
+            for at in 0..n {
+                let mut b = a.clone();
+                b[at] ^= 0x20;
+                assert!(!same_bytes(&a, &b), "{n} {at}");
+            }
+        }
+    }
+
+    /// A wanted string of random bytes (escapes, `\u`, control, UTF-8 and
+    /// broken UTF-8, quotes) and a skipped one: the fast reader gives the
+    /// DOM's answer or declines, and answers the plain ones.
+    #[test]
+    fn strings_agree_with_the_dom() {
+        let p = paths(&["mode", "x"]);
+        let want = JsonWant::build(&p, None).expect("builds");
+        let pieces: [&[u8]; 14] = [
+            b"a",
+            b"FLAPS 15",
+            b"\\\"",
+            b"\\n",
+            b"\\u00e9",
+            b"\\",
+            b"\"",
+            b"\x01",
+            b"\t",
+            "\u{e9}".as_bytes(),
+            b"\xc3",
+            b"\xff",
+            "\u{1f600}".as_bytes(),
+            b"0123456789",
+        ];
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let (mut plain, mut answered_plain) = (0, 0);
+        for _ in 0..20_000 {
+            let mut text = [Vec::new(), Vec::new()];
+            for t in &mut text {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                for k in 0..(state % 6) {
+                    t.extend_from_slice(pieces[((state >> (8 * k + 8)) % 14) as usize]);
+                }
+            }
+            let mut m = b"{\"mode\":\"".to_vec();
+            m.extend_from_slice(&text[0]);
+            m.extend_from_slice(b"\",\"other\":\"");
+            m.extend_from_slice(&text[1]);
+            m.extend_from_slice(b"\",\"x\":1.5}");
+            let fast = want.read(&m, p.len());
+            let dom: Option<serde_json::Value> = serde_json::from_slice(&m).ok();
+            let is_plain = |t: &[u8]| {
+                std::str::from_utf8(t).is_ok()
+                    && !t.iter().any(|&c| c == b'"' || c == b'\\' || c < 0x20)
+            };
+            if is_plain(&text[0]) && is_plain(&text[1]) {
+                plain += 1;
+                answered_plain += usize::from(fast.is_some());
+            }
+            if let Some(f) = fast {
+                let dom = dom.unwrap_or_else(|| panic!("DOM refuses {m:?}"));
+                let slow = JsonMessage::from_dom(&dom, &p, None);
+                assert_eq!(format!("{f:?}"), format!("{slow:?}"), "{m:?}");
+            }
+        }
+        assert!(plain > 1000, "{plain} plain messages");
+        assert_eq!(answered_plain, plain);
     }
 
     #[test]

@@ -327,13 +327,16 @@ impl State {
                 // allow it; the DOM when the fast reader declines (anything
                 // unusual: invalid JSON, a non-object where keys are wanted,
                 // a duplicated key, a value that is no number, string or null)
-                let quick = fast
-                    .as_ref()
-                    .and_then(|w| w.read_into(data, paths.len(), fields));
+                if fields.len() < paths.len() {
+                    // (grown to the most paths of any topic, never shrunk)
+                    fields.resize_with(paths.len(), || None);
+                }
+                let slots = &mut fields[..paths.len()];
+                let quick = fast.as_ref().and_then(|w| w.read_into(data, slots));
                 let dom: serde_json::Value;
                 let from_dom: JsonMessage;
                 let (stamp_s, found) = match quick {
-                    Some(stamp_s) => (stamp_s, &fields[..]),
+                    Some(stamp_s) => (stamp_s, &*slots),
                     None => {
                         dom = match serde_json::from_slice(data) {
                             Ok(v) => v,

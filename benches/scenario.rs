@@ -149,18 +149,30 @@ fn bench(c: &mut Criterion) {
             bare_last[j]
         );
     }
+    // (`RECON_BENCH_REPEAT`: fly the one flight so many times, for a sampling profiler)
+    let repeat: usize = std::env::var("RECON_BENCH_REPEAT")
+        .ok()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(1);
     match std::env::var("RECON_BENCH_ONLY").as_deref() {
         Ok("setup") => return,
         Ok("scenario") => {
-            let _ = simulate::run(&case);
+            for _ in 0..repeat {
+                let _ = simulate::run(&case);
+            }
             return;
         }
         Ok("bare") => {
-            let _ = bare_flight(&case, &commands);
+            for _ in 0..repeat {
+                let _ = bare_flight(&case, &commands);
+            }
             return;
         }
         Ok("bare_idle") => {
-            let _ = bare_flight(&case, &vec![u0; commands.len()]);
+            let idle = vec![u0; commands.len()];
+            for _ in 0..repeat {
+                let _ = bare_flight(&case, &idle);
+            }
             return;
         }
         _ => {}
@@ -171,7 +183,10 @@ fn bench(c: &mut Criterion) {
     c.bench_function("s1_bare_dynamics_same_flight", |b| {
         b.iter(|| bare_flight(&case, &commands))
     });
-    let reps = 20;
+    let reps: usize = std::env::var("RECON_BENCH_PAIRS")
+        .ok()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(20);
     let (mut with, mut bare) = (Vec::new(), Vec::new());
     for _ in 0..reps {
         let t0 = Instant::now();
@@ -181,6 +196,16 @@ fn bench(c: &mut Criterion) {
         let _ = bare_flight(&case, &commands);
         bare.push(t1.elapsed().as_secs_f64());
     }
+    let (with_min, bare_min) = (
+        with.iter().copied().fold(f64::INFINITY, f64::min),
+        bare.iter().copied().fold(f64::INFINITY, f64::min),
+    );
+    println!(
+        "minima: {:.3} ms with the scenario, {:.3} ms bare: {:.1} %",
+        with_min * 1e3,
+        bare_min * 1e3,
+        100.0 * (with_min / bare_min - 1.0)
+    );
     let (with, bare) = (median(with), median(bare));
     println!(
         "scenario overhead: {:.1} % ({} steps: {:.2} ms with the scenario, {:.2} ms bare, medians of {reps})",

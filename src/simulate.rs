@@ -105,6 +105,18 @@ impl Observation for StepObservation<'_, '_> {
             *self.computed = self.computed.union(TIME);
             return self.values;
         }
+        if !missing.difference(GEAR_OUTPUTS).intersects(FORCE_OUTPUTS) {
+            // from the state (and the struts) without an evaluation of the model: those
+            // computed already again, with the same bits; the other variables of the
+            // forces left as they are
+            let mut ask = self.computed.union(missing).difference(FORCE_OUTPUTS);
+            if missing.intersects(GEAR_OUTPUTS) {
+                ask = ask.union(GEAR_OUTPUTS);
+            }
+            self.observer.observe_state_into(ask, self.values);
+            *self.computed = self.computed.union(ask);
+            return self.values;
+        }
         let ask = observation_of(self.computed.union(missing));
         self.observer.observe_into_and_keep(
             // the variables of the forces computed already stay as they are

@@ -117,3 +117,74 @@ fn a_partial_observation_gives_each_asked_variable_exactly() {
         assert_eq!(observed.state, sim.state, "{rel}");
     }
 }
+
+/// The observation of the state without an evaluation of the model (kinematics, air
+/// data, the struts alone: what an event or observer that reads no force costs) gives
+/// the full observation's bits, alone and together, on the ground and in the air.
+#[test]
+fn an_observation_of_the_state_alone_gives_the_evaluations_values() {
+    use recon::dynamics::model::{AIR_OUTPUTS, FORCE_OUTPUTS, GEAR_OUTPUTS, KINEMATIC_OUTPUTS};
+    // the three sets and the geodetic position share out the vocabulary
+    let geodetic = VarSet::of(&[Var::Latitude, Var::Longitude]);
+    for (a, b) in [
+        (KINEMATIC_OUTPUTS, AIR_OUTPUTS),
+        (KINEMATIC_OUTPUTS, FORCE_OUTPUTS),
+        (AIR_OUTPUTS, FORCE_OUTPUTS),
+        (
+            geodetic,
+            KINEMATIC_OUTPUTS.union(AIR_OUTPUTS).union(FORCE_OUTPUTS),
+        ),
+    ] {
+        assert!(!a.intersects(b), "{a:?} and {b:?} overlap");
+    }
+    let all = KINEMATIC_OUTPUTS
+        .union(AIR_OUTPUTS)
+        .union(FORCE_OUTPUTS)
+        .union(geodetic);
+    assert!(vars::ALL.iter().all(|v| all.contains(*v)));
+    let state_vars = KINEMATIC_OUTPUTS.union(AIR_OUTPUTS).union(GEAR_OUTPUTS);
+    for rel in [
+        "cases/commuter-doublet/case.toml",
+        "cases/seed-000/s7-landing/case.toml",
+        "cases/seed-000/s3-crosswind-wet-takeoff/case.toml",
+    ] {
+        let case = load(rel);
+        let model = simulate::model_of(&case);
+        let (x0, u0, _) = simulate::initial_state(&case, &model).expect("initial state");
+        let mut sim = Simulation::new(&model, x0, u0, case.dt_s);
+        for _ in 0..50 {
+            sim.step(&u0).expect("steps");
+        }
+        let full = sim.observe();
+        let check = |asked: VarSet, o: &[f64; N_VARS], what: &str| {
+            for v in asked.iter() {
+                assert_eq!(
+                    o[v as usize].to_bits(),
+                    full[v as usize].to_bits(),
+                    "{rel}: {} ({what}): {} vs {} in the full observation",
+                    v.name(),
+                    o[v as usize],
+                    full[v as usize]
+                );
+            }
+        };
+        let (_, observer) = sim.state_and_observer();
+        for v in state_vars.iter() {
+            let mut o = [f64::NAN; N_VARS];
+            observer.observe_state_into(VarSet::of(&[v]), &mut o);
+            check(VarSet::of(&[v]), &o, "alone");
+        }
+        let mut o = [f64::NAN; N_VARS];
+        observer.observe_state_into(state_vars, &mut o);
+        check(state_vars, &o, "all together");
+        // the step after it is the step after no observation (nothing was kept)
+        let mut observed = sim.clone();
+        observed
+            .state_and_observer()
+            .1
+            .observe_state_into(state_vars, &mut o);
+        observed.step(&u0).expect("steps");
+        sim.step(&u0).expect("steps");
+        assert_eq!(observed.state, sim.state, "{rel}");
+    }
+}

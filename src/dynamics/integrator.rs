@@ -578,6 +578,25 @@ impl StateObserver<'_, '_> {
         self.time_s
     }
 
+    /// The variables of `needed`, of the forces ([`FORCE_OUTPUTS`]) the gear loads
+    /// ([`GEAR_OUTPUTS`]) only, written into `o`: from the state part kept if there is
+    /// one at this point, else [`Model::observe_state_into`] (and the struts alone,
+    /// [`Model::gear_loads`]); nothing is kept (the next step evaluates its first stage
+    /// itself, as it does without an observation).
+    #[inline]
+    pub fn observe_state_into(&self, needed: VarSet, o: &mut Outputs) {
+        debug_assert!(!needed.difference(GEAR_OUTPUTS).intersects(FORCE_OUTPUTS));
+        let (model, t, x, u) = (self.model, self.time_s, self.state, self.controls);
+        let state_needed = needed.difference(GEAR_OUTPUTS);
+        match &*self.kept {
+            Some(k) if k.is_at(t, x) => model.state_outputs(&k.part, x, u, o, state_needed),
+            _ => model.observe_state_into(t, x, u, o, state_needed),
+        }
+        if needed.intersects(GEAR_OUTPUTS) {
+            set_gear_outputs(o, &model.gear_loads(t, x, u));
+        }
+    }
+
     /// [`Simulation::observe_into_and_keep`].
     pub fn observe_into_and_keep(&mut self, needed: VarSet, o: &mut Outputs) {
         let model = self.model;
@@ -610,7 +629,7 @@ impl StateObserver<'_, '_> {
         if forces && !needed.difference(GEAR_OUTPUTS).intersects(FORCE_OUTPUTS) {
             // the gear loads only: the struts without the aerodynamics
             model.state_outputs(&kept.part, &kept.state, u, o, needed);
-            let loads = model.gear_loads(&kept.part, &kept.state, u);
+            let loads = model.gear_loads(self.time_s, &kept.state, u);
             set_gear_outputs(o, &loads);
         } else if forces {
             kept.derivative =

@@ -81,6 +81,84 @@ pub const FORCE_OUTPUTS: VarSet = VarSet::of(&[
     Var::EnergyRate,
 ]);
 
+/// The output variables of the state alone: time, position and heights above the
+/// runway, inertial velocity, attitude, rates, control positions, engine spools and the
+/// inputs of the conditions (no atmosphere, wind or forces).
+pub const KINEMATIC_OUTPUTS: VarSet = VarSet::of(&[
+    Var::Time,
+    Var::North,
+    Var::East,
+    Var::AltMsl,
+    Var::HeightAgl,
+    Var::RadioAlt,
+    Var::RunwayX,
+    Var::RunwayY,
+    Var::VelNorth,
+    Var::VelEast,
+    Var::VelDown,
+    Var::VerticalSpeed,
+    Var::GroundSpeed,
+    Var::Track,
+    Var::U,
+    Var::V,
+    Var::W,
+    Var::Phi,
+    Var::Theta,
+    Var::Psi,
+    Var::Gamma,
+    Var::P,
+    Var::Q,
+    Var::R,
+    Var::Elevator,
+    Var::Aileron,
+    Var::Rudder,
+    Var::Flap,
+    Var::Gear,
+    Var::Spoiler,
+    Var::Airbrake,
+    Var::BrakeLeft,
+    Var::BrakeRight,
+    Var::Steering,
+    Var::Throttle1,
+    Var::Throttle2,
+    Var::Trim,
+    Var::Power1,
+    Var::Power2,
+    Var::Running1,
+    Var::Running2,
+    Var::RainIntensity,
+    Var::RunwayMu,
+    Var::Mass,
+    Var::CgX,
+]);
+
+/// The output variables of the air data: the atmosphere, the wind and the motion
+/// relative to the air mass. With [`KINEMATIC_OUTPUTS`], latitude and longitude (which
+/// only [`Model::outputs`] computes) and [`FORCE_OUTPUTS`], the whole vocabulary; an
+/// observation of the first two only is [`Model::observe_state_into`], without an
+/// evaluation of the model.
+pub const AIR_OUTPUTS: VarSet = VarSet::of(&[
+    Var::PressureAlt,
+    Var::Tas,
+    Var::Cas,
+    Var::Ias,
+    Var::Eas,
+    Var::Mach,
+    Var::Alpha,
+    Var::Beta,
+    Var::Qbar,
+    Var::GammaAir,
+    Var::WindNorth,
+    Var::WindEast,
+    Var::WindDown,
+    Var::WindSpeed,
+    Var::WindFrom,
+    Var::Density,
+    Var::StaticPressure,
+    Var::Temperature,
+    Var::EnergyHeight,
+]);
+
 /// The variables of the gear loads alone ([`Model::gear_loads`]: no full evaluation).
 pub const GEAR_OUTPUTS: VarSet =
     VarSet::of(&[Var::OnGround, Var::LoadNose, Var::LoadLeft, Var::LoadRight]);
@@ -231,6 +309,92 @@ pub struct ForcesMoments {
     pub thrust_n: [f64; MAX_ENGINES],
 }
 
+/// The kinematics of a state: its time, position, velocity, attitude and rates as the
+/// evaluation uses them (the first thing [`Model::state_part`] computes, and all that
+/// [`Model::observe_state_into`] needs of it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Kinematics {
+    pub time_s: f64,
+    pub pos: Vector3<f64>,
+    pub vel_b: Vector3<f64>,
+    pub quat: [f64; 4],
+    pub omega: Vector3<f64>,
+    pub r_nb: Matrix3<f64>,
+    /// Inertial velocity, NED.
+    pub vel_ned: Vector3<f64>,
+}
+
+impl Kinematics {
+    /// The kinematics of state `x` at time `t`.
+    #[inline(always)]
+    pub fn of(t: f64, x: &StateVec) -> Kinematics {
+        let pos = Vector3::new(x[0], x[1], x[2]);
+        let vel_b = Vector3::new(x[3], x[4], x[5]);
+        let quat = [x[6], x[7], x[8], x[9]];
+        let omega = Vector3::new(x[10], x[11], x[12]);
+        let r_nb = ned_from_body(&quat);
+        let vel_ned = r_nb * vel_b;
+        Kinematics {
+            time_s: t,
+            pos,
+            vel_b,
+            quat,
+            omega,
+            r_nb,
+            vel_ned,
+        }
+    }
+}
+
+/// The air data of a state (the second thing [`Model::state_part`] computes): the
+/// atmosphere at its altitude, the wind, the velocity relative to the air mass and the
+/// airspeeds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AirData {
+    /// Altitude of the CG above MSL, m.
+    pub h_msl: f64,
+    pub air: atmosphere::AirState,
+    pub wind: WindSample,
+    /// The wind, body axes, m/s.
+    pub wind_b: Vector3<f64>,
+    /// Velocity relative to the air mass, body axes, m/s.
+    pub vel_air_b: Vector3<f64>,
+    pub tas: f64,
+    /// The airspeed the aerodynamics divide by (at least 1 m/s), and its inverse.
+    pub v_safe: f64,
+    pub inv_v: f64,
+    pub mach: f64,
+}
+
+/// The air data an observation computes only when asked for (the state part always),
+/// SI: angle of attack, sideslip, dynamic pressure and pressure altitude.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct AirAngles {
+    alpha: f64,
+    beta: f64,
+    qbar: f64,
+    hp: f64,
+}
+
+/// Angle of attack of the velocity relative to the air, body axes, rad.
+#[inline(always)]
+fn alpha_of(vel_air_b: &Vector3<f64>) -> f64 {
+    vel_air_b.z.atan2(vel_air_b.x)
+}
+
+/// Sine of the sideslip of the velocity relative to the air (`inv_v`: 1 / the safe
+/// airspeed).
+#[inline(always)]
+fn sin_beta_of(vel_air_b: &Vector3<f64>, inv_v: f64) -> f64 {
+    (vel_air_b.y * inv_v).clamp(-1.0, 1.0)
+}
+
+/// Dynamic pressure, Pa.
+#[inline(always)]
+fn qbar_of(air: &atmosphere::AirState, tas: f64) -> f64 {
+    0.5 * air.density_kg_m3 * tas * tas
+}
+
 /// The part of one evaluation of the model that depends on time, state and the
 /// wind gates only (see [`Model::state_part`]): what a second evaluation at the
 /// same point with other control positions can reuse.
@@ -265,6 +429,22 @@ pub struct StatePart {
     /// The aerodynamic inputs that do not depend on the controls (the rest zero).
     pub inputs: [f64; N_AERO_INPUTS],
     pub body_from_wind: Matrix3<f64>,
+}
+
+impl StatePart {
+    /// The kinematics this part was computed from.
+    #[inline(always)]
+    pub fn kinematics(&self) -> Kinematics {
+        Kinematics {
+            time_s: self.time_s,
+            pos: self.pos,
+            vel_b: self.vel_b,
+            quat: self.quat,
+            omega: self.omega,
+            r_nb: self.r_nb,
+            vel_ned: self.vel_ned,
+        }
+    }
 }
 
 /// Rotation body → NED of a quaternion (q0 scalar first; normalised here).
@@ -417,6 +597,44 @@ impl Model {
         self.derivatives_with(&sp, x, u, out, parts)
     }
 
+    /// The [`AirData`] at time `t` of a CG at `pos` moving at `vel_b` (body axes;
+    /// `vel_ned` in NED, `r_bn` the rotation NED → body) with the W processes' gates.
+    #[inline(always)]
+    pub fn air_data(
+        &self,
+        t: f64,
+        pos: &Vector3<f64>,
+        vel_b: &Vector3<f64>,
+        vel_ned: &Vector3<f64>,
+        r_bn: &Matrix3<f64>,
+        wind_gates: &[WindGate; MAX_WIND_GATES],
+    ) -> AirData {
+        let h_msl = self.env.plane.altitude_msl_m(pos);
+        let air = self.env.atmosphere.at(h_msl);
+        let wind = self
+            .env
+            .wind
+            .sample_gated(t, pos, wind_gates)
+            .with_path_gradient(vel_ned);
+        let wind_b = r_bn * wind.velocity_ned;
+        let vel_air_b = vel_b - wind_b;
+        let tas = vel_air_b.norm();
+        let v_safe = tas.max(1.0);
+        AirData {
+            h_msl,
+            air,
+            wind,
+            wind_b,
+            vel_air_b,
+            tas,
+            v_safe,
+            // the divisions by the airspeed as products with its inverse (one division)
+            inv_v: 1.0 / v_safe,
+            // (1/a is ready before the airspeed: the Mach number waits for a product)
+            mach: tas * (1.0 / air.speed_of_sound_m_s),
+        }
+    }
+
     /// The part of an evaluation that depends on time, state and the wind gates
     /// only, not on the other controls: atmosphere, wind, air data, attitude.
     #[inline(always)]
@@ -427,36 +645,31 @@ impl Model {
         wind_gates: &[WindGate; MAX_WIND_GATES],
     ) -> StatePart {
         let ac = &self.aircraft;
-        let pos = Vector3::new(x[0], x[1], x[2]);
-        let vel_b = Vector3::new(x[3], x[4], x[5]);
-        let quat = [x[6], x[7], x[8], x[9]];
-        let omega = Vector3::new(x[10], x[11], x[12]);
-        let r_nb = ned_from_body(&quat);
+        let Kinematics {
+            pos,
+            vel_b,
+            quat,
+            omega,
+            r_nb,
+            vel_ned,
+            ..
+        } = Kinematics::of(t, x);
         let r_bn = r_nb.transpose();
-
-        // atmosphere and wind
-        let h_msl = self.env.plane.altitude_msl_m(&pos);
-        let air = self.env.atmosphere.at(h_msl);
-        let vel_ned = r_nb * vel_b;
-        let wind = self
-            .env
-            .wind
-            .sample_gated(t, &pos, wind_gates)
-            .with_path_gradient(&vel_ned);
-        let wind_b = r_bn * wind.velocity_ned;
-        let vel_air_b = vel_b - wind_b;
-
-        // air data
-        let tas = vel_air_b.norm();
-        let v_safe = tas.max(1.0);
-        // the divisions by the airspeed as products with its inverse (one division)
-        let inv_v = 1.0 / v_safe;
-        let alpha = vel_air_b.z.atan2(vel_air_b.x);
-        let sb = (vel_air_b.y * inv_v).clamp(-1.0, 1.0);
+        let AirData {
+            h_msl,
+            air,
+            wind,
+            wind_b,
+            vel_air_b,
+            tas,
+            v_safe,
+            inv_v,
+            mach,
+        } = self.air_data(t, &pos, &vel_b, &vel_ned, &r_bn, wind_gates);
+        let alpha = alpha_of(&vel_air_b);
+        let sb = sin_beta_of(&vel_air_b, inv_v);
         let beta = sb.asin();
-        let qbar = 0.5 * air.density_kg_m3 * tas * tas;
-        // (1/a is ready before the airspeed: the Mach number waits for a product)
-        let mach = tas * (1.0 / air.speed_of_sound_m_s);
+        let qbar = qbar_of(&air, tas);
         let hp = self
             .env
             .atmosphere
@@ -620,7 +833,8 @@ impl Model {
         }
 
         // ground reactions
-        let (f_gear, m_gear, loads) = self.gear_reactions(sp, x, u, &mut dx);
+        let (f_gear, m_gear, loads) =
+            self.gear_reactions(&sp.kinematics(), &sp.r_bn, sp.height_agl, x, u, &mut dx);
 
         // translational dynamics
         let g = self.env.plane.gravity_m_s2(h_msl);
@@ -757,14 +971,16 @@ impl Model {
     #[inline(always)]
     fn gear_reactions(
         &self,
-        sp: &StatePart,
+        k: &Kinematics,
+        r_bn: &Matrix3<f64>,
+        height_agl: f64,
         x: &StateVec,
         u: &Controls,
         dx: &mut StateVec,
     ) -> (Vector3<f64>, Vector3<f64>, [f64; 3]) {
         let ac = &self.aircraft;
         let ground = &self.env.ground;
-        let (pos, vel_b, omega, r_nb, r_bn) = (sp.pos, sp.vel_b, sp.omega, &sp.r_nb, &sp.r_bn);
+        let (pos, vel_b, omega, r_nb) = (k.pos, k.vel_b, k.omega, &k.r_nb);
         let mut f_gear = Vector3::zeros();
         let mut m_gear = Vector3::zeros();
         let mut loads = [0.0; 3];
@@ -776,7 +992,7 @@ impl Model {
                 dx[ix::STROKE + k] = ground::free_stroke_rate_m_s(strut, stroke);
             }
         }
-        if sp.height_agl < GEAR_REACH_M {
+        if height_agl < GEAR_REACH_M {
             let body_x = r_nb.column(0).into_owned();
             let body_y = r_nb.column(1).into_owned();
             let vel_ned = r_nb * vel_b;
@@ -820,9 +1036,12 @@ impl Model {
     /// The gear loads of an evaluation without the rest of it (no aerodynamics,
     /// propulsion or accelerations): the nose, left and right struts' normal loads, N,
     /// the same numbers [`Model::derivatives_with`] finds at this point.
-    pub fn gear_loads(&self, sp: &StatePart, x: &StateVec, u: &Controls) -> [f64; 3] {
+    pub fn gear_loads(&self, t: f64, x: &StateVec, u: &Controls) -> [f64; 3] {
         let mut dx = StateVec::zeros();
-        self.gear_reactions(sp, x, u, &mut dx).2
+        let k = Kinematics::of(t, x);
+        let height_agl = self.env.ground.height_m(&k.pos);
+        self.gear_reactions(&k, &k.r_nb.transpose(), height_agl, x, u, &mut dx)
+            .2
     }
 
     /// The variables of [`Model::derivatives`]'s `out` that the forces do not enter
@@ -839,14 +1058,186 @@ impl Model {
         o: &mut Outputs,
         needed: VarSet,
     ) {
-        let (pos, vel_b, omega, r_nb) = (&sp.pos, &sp.vel_b, &sp.omega, &sp.r_nb);
-        let (vel_ned, wind, air) = (&sp.vel_ned, &sp.wind, &sp.air);
-        let (tas, mach, height_agl) = (sp.tas, sp.mach, sp.height_agl);
+        let kinematics = sp.kinematics();
+        // φ as the state part computed it for the aerodynamics (the same expression)
+        self.write_kinematic_outputs(
+            &kinematics,
+            sp.inputs[AeroInput::Phi as usize],
+            x,
+            u,
+            o,
+            needed,
+        );
+        let air_data = AirData {
+            h_msl: sp.h_msl,
+            air: sp.air,
+            wind: sp.wind,
+            wind_b: sp.wind_b,
+            vel_air_b: sp.vel_air_b,
+            tas: sp.tas,
+            v_safe: sp.v_safe,
+            inv_v: sp.inv_v_safe,
+            mach: sp.mach,
+        };
+        let angles = AirAngles {
+            alpha: sp.alpha,
+            beta: sp.beta,
+            qbar: sp.qbar,
+            hp: sp.hp,
+        };
+        self.write_air_outputs(&air_data, &angles, &sp.r_nb, sp.height_agl, o, needed);
+    }
+
+    /// The variables of [`Model::state_outputs`] (all but [`FORCE_OUTPUTS`]) of time
+    /// `t`, state `x` and controls `u`, written into `o` (the variables of the forces
+    /// are left as they are): those in `needed` exactly, the others exactly or NaN. No
+    /// forces, and the air data only if asked for: what an observation of the state
+    /// costs without an evaluation of the model.
+    #[inline]
+    pub fn observe_state_into(
+        &self,
+        t: f64,
+        x: &StateVec,
+        u: &Controls,
+        o: &mut Outputs,
+        needed: VarSet,
+    ) {
+        let kinematics = Kinematics::of(t, x);
+        let r_nb = &kinematics.r_nb;
+        // φ by the state part's expression
+        let phi = if needed.contains(Var::Phi) {
+            r_nb[(2, 1)].atan2(r_nb[(2, 2)])
+        } else {
+            f64::NAN
+        };
+        self.write_kinematic_outputs(&kinematics, phi, x, u, o, needed);
+        if !needed.intersects(AIR_OUTPUTS) {
+            return;
+        }
+        let air_data = self.air_data(
+            t,
+            &kinematics.pos,
+            &kinematics.vel_b,
+            &kinematics.vel_ned,
+            &r_nb.transpose(),
+            &u.wind_gates,
+        );
+        let nan = f64::NAN;
+        let angles = AirAngles {
+            alpha: if needed.contains(Var::Alpha) {
+                alpha_of(&air_data.vel_air_b)
+            } else {
+                nan
+            },
+            beta: if needed.contains(Var::Beta) {
+                sin_beta_of(&air_data.vel_air_b, air_data.inv_v).asin()
+            } else {
+                nan
+            },
+            qbar: qbar_of(&air_data.air, air_data.tas),
+            hp: if needed.contains(Var::PressureAlt) {
+                self.env
+                    .atmosphere
+                    .pressure_altitude_at(air_data.h_msl, air_data.air.pressure_pa)
+            } else {
+                nan
+            },
+        };
+        let height_agl = self.env.ground.height_m(&kinematics.pos);
+        self.write_air_outputs(&air_data, &angles, r_nb, height_agl, o, needed);
+    }
+
+    /// Writes the [`AIR_OUTPUTS`] (see [`Model::state_outputs`]).
+    #[inline(always)]
+    fn write_air_outputs(
+        &self,
+        air_data: &AirData,
+        angles: &AirAngles,
+        r_nb: &Matrix3<f64>,
+        height_agl: f64,
+        o: &mut Outputs,
+        needed: VarSet,
+    ) {
+        let (wind, air) = (&air_data.wind, &air_data.air);
+        let (tas, mach) = (air_data.tas, air_data.mach);
+        let nan = f64::NAN;
+        let wants = |vars: VarSet| needed.intersects(vars);
+        let gamma_air = if needed.contains(Var::GammaAir) {
+            let vel_air_ned = r_nb * air_data.vel_air_b;
+            (-vel_air_ned.z).atan2((vel_air_ned.x.powi(2) + vel_air_ned.y.powi(2)).sqrt())
+        } else {
+            nan
+        };
+        let cas = if wants(VarSet::of(&[Var::Cas, Var::Ias])) {
+            atmosphere::cas_from_mach(mach, air.pressure_pa)
+        } else {
+            nan
+        };
+        let eas = if needed.contains(Var::Eas) {
+            atmosphere::eas(tas, air.density_kg_m3)
+        } else {
+            nan
+        };
+        let wind_h = if wants(VarSet::of(&[Var::WindSpeed, Var::WindFrom])) {
+            (wind.velocity_ned.x.powi(2) + wind.velocity_ned.y.powi(2)).sqrt()
+        } else {
+            nan
+        };
+        let wind_from = if !needed.contains(Var::WindFrom) {
+            nan
+        } else if wind_h > 0.0 {
+            (-wind.velocity_ned.y)
+                .atan2(-wind.velocity_ned.x)
+                .rem_euclid(std::f64::consts::TAU)
+        } else {
+            0.0
+        };
+        let set = |o: &mut Outputs, v: Var, value: f64| o[v as usize] = value;
+        set(o, Var::PressureAlt, angles.hp);
+        // geodetic position: filled by `outputs` (an ECEF iteration, not needed every step)
+        set(o, Var::Latitude, nan);
+        set(o, Var::Longitude, nan);
+        set(o, Var::Tas, tas);
+        set(o, Var::Cas, cas);
+        set(o, Var::Ias, cas);
+        set(o, Var::Eas, eas);
+        set(o, Var::Mach, mach);
+        set(o, Var::Alpha, angles.alpha);
+        set(o, Var::Beta, angles.beta);
+        set(o, Var::Qbar, angles.qbar);
+        set(o, Var::GammaAir, gamma_air);
+        set(o, Var::WindNorth, wind.velocity_ned.x);
+        set(o, Var::WindEast, wind.velocity_ned.y);
+        set(o, Var::WindDown, wind.velocity_ned.z);
+        set(o, Var::WindSpeed, wind_h);
+        set(o, Var::WindFrom, wind_from);
+        set(o, Var::Density, air.density_kg_m3);
+        set(o, Var::StaticPressure, air.pressure_pa);
+        set(o, Var::Temperature, air.temperature_k);
+        set(
+            o,
+            Var::EnergyHeight,
+            height_agl + tas * tas / (2.0 * G0_M_S2),
+        );
+    }
+
+    /// Writes the [`KINEMATIC_OUTPUTS`] (see [`Model::state_outputs`]), the bank `phi`
+    /// given.
+    #[inline(always)]
+    fn write_kinematic_outputs(
+        &self,
+        k: &Kinematics,
+        phi: f64,
+        x: &StateVec,
+        u: &Controls,
+        o: &mut Outputs,
+        needed: VarSet,
+    ) {
+        let (pos, vel_b, omega, r_nb, vel_ned) = (&k.pos, &k.vel_b, &k.omega, &k.r_nb, &k.vel_ned);
         let ground = &self.env.ground;
         let nan = f64::NAN;
         let wants = |vars: VarSet| needed.intersects(vars);
-        // φ as the state part computed it for the aerodynamics (the same expression)
-        let phi = sp.inputs[AeroInput::Phi as usize];
+        let height_agl = ground.height_m(pos);
         let theta = if needed.contains(Var::Theta) {
             pitch_from_dcm(r_nb)
         } else {
@@ -881,36 +1272,6 @@ impl Model {
         } else {
             nan
         };
-        let gamma_air = if needed.contains(Var::GammaAir) {
-            let vel_air_ned = r_nb * sp.vel_air_b;
-            (-vel_air_ned.z).atan2((vel_air_ned.x.powi(2) + vel_air_ned.y.powi(2)).sqrt())
-        } else {
-            nan
-        };
-        let cas = if wants(VarSet::of(&[Var::Cas, Var::Ias])) {
-            atmosphere::cas_from_mach(mach, air.pressure_pa)
-        } else {
-            nan
-        };
-        let eas = if needed.contains(Var::Eas) {
-            atmosphere::eas(tas, air.density_kg_m3)
-        } else {
-            nan
-        };
-        let wind_h = if wants(VarSet::of(&[Var::WindSpeed, Var::WindFrom])) {
-            (wind.velocity_ned.x.powi(2) + wind.velocity_ned.y.powi(2)).sqrt()
-        } else {
-            nan
-        };
-        let wind_from = if !needed.contains(Var::WindFrom) {
-            nan
-        } else if wind_h > 0.0 {
-            (-wind.velocity_ned.y)
-                .atan2(-wind.velocity_ned.x)
-                .rem_euclid(std::f64::consts::TAU)
-        } else {
-            0.0
-        };
         let radio_alt = if needed.contains(Var::RadioAlt) {
             let lowest_gear = self
                 .gear_body
@@ -926,16 +1287,12 @@ impl Model {
             nan
         };
         let set = |o: &mut Outputs, v: Var, value: f64| o[v as usize] = value;
-        set(o, Var::Time, sp.time_s);
+        set(o, Var::Time, k.time_s);
         set(o, Var::North, pos.x);
         set(o, Var::East, pos.y);
-        set(o, Var::AltMsl, sp.h_msl);
+        set(o, Var::AltMsl, self.env.plane.altitude_msl_m(pos));
         set(o, Var::HeightAgl, height_agl);
-        set(o, Var::PressureAlt, sp.hp);
         set(o, Var::RadioAlt, radio_alt);
-        // geodetic position: filled by `outputs` (an ECEF iteration, not needed every step)
-        set(o, Var::Latitude, nan);
-        set(o, Var::Longitude, nan);
         set(o, Var::RunwayX, rx);
         set(o, Var::RunwayY, ry);
         set(o, Var::VelNorth, vel_ned.x);
@@ -947,19 +1304,10 @@ impl Model {
         set(o, Var::U, vel_b.x);
         set(o, Var::V, vel_b.y);
         set(o, Var::W, vel_b.z);
-        set(o, Var::Tas, tas);
-        set(o, Var::Cas, cas);
-        set(o, Var::Ias, cas);
-        set(o, Var::Eas, eas);
-        set(o, Var::Mach, mach);
-        set(o, Var::Alpha, sp.alpha);
-        set(o, Var::Beta, sp.beta);
-        set(o, Var::Qbar, sp.qbar);
         set(o, Var::Phi, phi);
         set(o, Var::Theta, theta);
         set(o, Var::Psi, psi);
         set(o, Var::Gamma, gamma);
-        set(o, Var::GammaAir, gamma_air);
         set(o, Var::P, omega.x);
         set(o, Var::Q, omega.y);
         set(o, Var::R, omega.z);
@@ -980,23 +1328,10 @@ impl Model {
         set(o, Var::Power2, x[ix::SPOOL + 1]);
         set(o, Var::Running1, f64::from(u8::from(u.engine_running[0])));
         set(o, Var::Running2, f64::from(u8::from(u.engine_running[1])));
-        set(o, Var::WindNorth, wind.velocity_ned.x);
-        set(o, Var::WindEast, wind.velocity_ned.y);
-        set(o, Var::WindDown, wind.velocity_ned.z);
-        set(o, Var::WindSpeed, wind_h);
-        set(o, Var::WindFrom, wind_from);
-        set(o, Var::Density, air.density_kg_m3);
-        set(o, Var::StaticPressure, air.pressure_pa);
-        set(o, Var::Temperature, air.temperature_k);
         set(o, Var::RainIntensity, u.rain);
         set(o, Var::RunwayMu, u.runway_mu.unwrap_or(ground.runway.mu));
         set(o, Var::Mass, self.mass.mass_kg);
         set(o, Var::CgX, self.mass.cg_m.x);
-        set(
-            o,
-            Var::EnergyHeight,
-            height_agl + tas * tas / (2.0 * G0_M_S2),
-        );
     }
 
     /// All vocabulary variables at a state.

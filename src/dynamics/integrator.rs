@@ -187,7 +187,7 @@ impl Kept {
     /// times dearer).
     #[inline]
     fn is_at(&self, t_s: f64, x: &StateVec) -> bool {
-        self.part.time_s == t_s && self.state.as_slice() == x.as_slice()
+        self.part.kinematics.time_s == t_s && self.state.as_slice() == x.as_slice()
     }
 }
 

@@ -400,29 +400,14 @@ fn qbar_of(air: &atmosphere::AirState, tas: f64) -> f64 {
 /// same point with other control positions can reuse.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StatePart {
-    pub time_s: f64,
-    pub pos: Vector3<f64>,
-    pub vel_b: Vector3<f64>,
-    pub quat: [f64; 4],
-    pub omega: Vector3<f64>,
-    pub r_nb: Matrix3<f64>,
+    pub kinematics: Kinematics,
     pub r_bn: Matrix3<f64>,
-    pub h_msl: f64,
-    pub air: atmosphere::AirState,
-    pub vel_ned: Vector3<f64>,
-    pub wind: WindSample,
-    pub wind_b: Vector3<f64>,
-    pub vel_air_b: Vector3<f64>,
-    pub tas: f64,
-    pub v_safe: f64,
-    /// 1 / `v_safe`, 1/(m/s).
-    pub inv_v_safe: f64,
+    pub air_data: AirData,
     /// 1 / max(u_air² + w_air², 1 m²/s²): the denominator of dα/dt, inverted once.
     pub inv_alpha_dot_den: f64,
     pub alpha: f64,
     pub beta: f64,
     pub qbar: f64,
-    pub mach: f64,
     pub hp: f64,
     pub spatial_gradient: bool,
     pub height_agl: f64,
@@ -431,18 +416,28 @@ pub struct StatePart {
     pub body_from_wind: Matrix3<f64>,
 }
 
-impl StatePart {
-    /// The kinematics this part was computed from.
+/// What the landing gear's reactions depend on of the state (besides the strokes and
+/// the controls): the pose and motion of the airframe and its height above the runway.
+struct GearPose<'a> {
+    pos: &'a Vector3<f64>,
+    vel_b: &'a Vector3<f64>,
+    omega: &'a Vector3<f64>,
+    r_nb: &'a Matrix3<f64>,
+    r_bn: &'a Matrix3<f64>,
+    height_agl: f64,
+}
+
+impl GearPose<'_> {
+    /// The pose of a state part.
     #[inline(always)]
-    pub fn kinematics(&self) -> Kinematics {
-        Kinematics {
-            time_s: self.time_s,
-            pos: self.pos,
-            vel_b: self.vel_b,
-            quat: self.quat,
-            omega: self.omega,
-            r_nb: self.r_nb,
-            vel_ned: self.vel_ned,
+    fn of_part(sp: &StatePart) -> GearPose<'_> {
+        GearPose {
+            pos: &sp.kinematics.pos,
+            vel_b: &sp.kinematics.vel_b,
+            omega: &sp.kinematics.omega,
+            r_nb: &sp.kinematics.r_nb,
+            r_bn: &sp.r_bn,
+            height_agl: sp.height_agl,
         }
     }
 }
@@ -645,27 +640,27 @@ impl Model {
         wind_gates: &[WindGate; MAX_WIND_GATES],
     ) -> StatePart {
         let ac = &self.aircraft;
+        let kinematics = Kinematics::of(t, x);
         let Kinematics {
             pos,
             vel_b,
-            quat,
             omega,
             r_nb,
             vel_ned,
             ..
-        } = Kinematics::of(t, x);
+        } = kinematics;
         let r_bn = r_nb.transpose();
+        let air_data = self.air_data(t, &pos, &vel_b, &vel_ned, &r_bn, wind_gates);
         let AirData {
             h_msl,
             air,
             wind,
-            wind_b,
             vel_air_b,
             tas,
-            v_safe,
             inv_v,
             mach,
-        } = self.air_data(t, &pos, &vel_b, &vel_ned, &r_bn, wind_gates);
+            ..
+        } = air_data;
         let alpha = alpha_of(&vel_air_b);
         let sb = sin_beta_of(&vel_air_b, inv_v);
         let beta = sb.asin();
@@ -728,27 +723,13 @@ impl Model {
             ca,
         );
         StatePart {
-            time_s: t,
-            pos,
-            vel_b,
-            quat,
-            omega,
-            r_nb,
+            kinematics,
             r_bn,
-            h_msl,
-            air,
-            vel_ned,
-            wind,
-            wind_b,
-            vel_air_b,
-            tas,
-            v_safe,
-            inv_v_safe: inv_v,
+            air_data,
             inv_alpha_dot_den: 1.0 / uw2.max(1.0),
             alpha,
             beta,
             qbar,
-            mach,
             hp,
             spatial_gradient,
             height_agl,
@@ -769,10 +750,15 @@ impl Model {
     ) -> StateVec {
         let ac = &self.aircraft;
         // the state part's fields by name (matrices and the wind by reference: no copies)
-        let (vel_b, quat, omega) = (sp.vel_b, sp.quat, sp.omega);
-        let (r_nb, r_bn) = (&sp.r_nb, &sp.r_bn);
-        let (h_msl, vel_ned, wind) = (sp.h_msl, sp.vel_ned, &sp.wind);
-        let (wind_b, vel_air_b, tas, v_safe) = (sp.wind_b, sp.vel_air_b, sp.tas, sp.v_safe);
+        let (vel_b, quat, omega) = (sp.kinematics.vel_b, sp.kinematics.quat, sp.kinematics.omega);
+        let (r_nb, r_bn) = (&sp.kinematics.r_nb, &sp.r_bn);
+        let (h_msl, vel_ned, wind) = (sp.air_data.h_msl, sp.kinematics.vel_ned, &sp.air_data.wind);
+        let (wind_b, vel_air_b, tas, v_safe) = (
+            sp.air_data.wind_b,
+            sp.air_data.vel_air_b,
+            sp.air_data.tas,
+            sp.air_data.v_safe,
+        );
         let (qbar, hp) = (sp.qbar, sp.hp);
         let spatial_gradient = sp.spatial_gradient;
         let body_from_wind = &sp.body_from_wind;
@@ -833,8 +819,7 @@ impl Model {
         }
 
         // ground reactions
-        let (f_gear, m_gear, loads) =
-            self.gear_reactions(&sp.kinematics(), &sp.r_bn, sp.height_agl, x, u, &mut dx);
+        let (f_gear, m_gear, loads) = self.gear_reactions(&GearPose::of_part(sp), x, u, &mut dx);
 
         // translational dynamics
         let g = self.env.plane.gravity_m_s2(h_msl);
@@ -862,7 +847,7 @@ impl Model {
             let va_dot = vd + wind_part;
             (vel_air_b.x * va_dot.z - vel_air_b.z * va_dot.x) * inv_den
         };
-        let c_half_inv_v = c * 0.5 * sp.inv_v_safe;
+        let c_half_inv_v = c * 0.5 * sp.air_data.inv_v;
         let mut alpha_dot = alpha_dot_of(&vel_dot);
         inp[AeroInput::AlphaDotHat as usize] = alpha_dot * c_half_inv_v;
         if aero.forces_use_alpha_dot {
@@ -971,16 +956,16 @@ impl Model {
     #[inline(always)]
     fn gear_reactions(
         &self,
-        k: &Kinematics,
-        r_bn: &Matrix3<f64>,
-        height_agl: f64,
+        pose: &GearPose<'_>,
         x: &StateVec,
         u: &Controls,
         dx: &mut StateVec,
     ) -> (Vector3<f64>, Vector3<f64>, [f64; 3]) {
         let ac = &self.aircraft;
         let ground = &self.env.ground;
-        let (pos, vel_b, omega, r_nb) = (k.pos, k.vel_b, k.omega, &k.r_nb);
+        let (pos, vel_b, omega, r_nb, r_bn) =
+            (*pose.pos, *pose.vel_b, *pose.omega, pose.r_nb, pose.r_bn);
+        let height_agl = pose.height_agl;
         let mut f_gear = Vector3::zeros();
         let mut m_gear = Vector3::zeros();
         let mut loads = [0.0; 3];
@@ -1039,9 +1024,16 @@ impl Model {
     pub fn gear_loads(&self, t: f64, x: &StateVec, u: &Controls) -> [f64; 3] {
         let mut dx = StateVec::zeros();
         let k = Kinematics::of(t, x);
-        let height_agl = self.env.ground.height_m(&k.pos);
-        self.gear_reactions(&k, &k.r_nb.transpose(), height_agl, x, u, &mut dx)
-            .2
+        let r_bn = k.r_nb.transpose();
+        let pose = GearPose {
+            pos: &k.pos,
+            vel_b: &k.vel_b,
+            omega: &k.omega,
+            r_nb: &k.r_nb,
+            r_bn: &r_bn,
+            height_agl: self.env.ground.height_m(&k.pos),
+        };
+        self.gear_reactions(&pose, x, u, &mut dx).2
     }
 
     /// The variables of [`Model::derivatives`]'s `out` that the forces do not enter
@@ -1058,34 +1050,29 @@ impl Model {
         o: &mut Outputs,
         needed: VarSet,
     ) {
-        let kinematics = sp.kinematics();
         // φ as the state part computed it for the aerodynamics (the same expression)
         self.write_kinematic_outputs(
-            &kinematics,
+            &sp.kinematics,
             sp.inputs[AeroInput::Phi as usize],
             x,
             u,
             o,
             needed,
         );
-        let air_data = AirData {
-            h_msl: sp.h_msl,
-            air: sp.air,
-            wind: sp.wind,
-            wind_b: sp.wind_b,
-            vel_air_b: sp.vel_air_b,
-            tas: sp.tas,
-            v_safe: sp.v_safe,
-            inv_v: sp.inv_v_safe,
-            mach: sp.mach,
-        };
         let angles = AirAngles {
             alpha: sp.alpha,
             beta: sp.beta,
             qbar: sp.qbar,
             hp: sp.hp,
         };
-        self.write_air_outputs(&air_data, &angles, &sp.r_nb, sp.height_agl, o, needed);
+        self.write_air_outputs(
+            &sp.air_data,
+            &angles,
+            &sp.kinematics.r_nb,
+            sp.height_agl,
+            o,
+            needed,
+        );
     }
 
     /// The variables of [`Model::state_outputs`] (all but [`FORCE_OUTPUTS`]) of time

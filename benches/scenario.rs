@@ -15,14 +15,18 @@
 //! flight sample for sample.
 //!
 //! Run: `cargo bench --bench scenario`; besides criterion's two timings it prints
-//! `scenario overhead: N %` from 20 interleaved pairs of runs (median of each).
+//! `scenario overhead: N %` from 20 interleaved pairs of runs (median of each) and the
+//! same from their minima (`RECON_BENCH_PAIRS`: another number of pairs; on a shared
+//! machine, several processes run in turn with the builds compared give steadier
+//! figures than one).
 //!
 //! Instruction counts (repeatable on a loaded machine): with `RECON_BENCH_ONLY` set the
 //! bench prepares (case, capture) and then flies one flight only, `scenario`, `bare`
 //! (the replay) or `bare_idle` (the old baseline: the initial controls held, i.e. the
 //! airplane standing on the runway at idle for as many steps), or none (`setup`):
 //! `RECON_BENCH_ONLY=bare valgrind --tool=callgrind target/release/deps/scenario-<hash> --bench`
-//! minus the same with `setup` is the flight's count.
+//! minus the same with `setup` is the flight's count. `RECON_BENCH_REPEAT=N` flies the
+//! one flight N times (for a sampling profiler).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use recon::aircraft::MAX_ENGINES;

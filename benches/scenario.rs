@@ -31,28 +31,12 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use recon::aircraft::MAX_ENGINES;
 use recon::dynamics::Simulation;
-use recon::dynamics::model::Controls;
+use recon::dynamics::model::{CONTROL_OUTPUTS, Controls};
 use recon::scenario::Case;
 use recon::simulate::{self, Flight, Sampler};
 use recon::vars::{Var, VarSet};
 use std::path::Path;
 use std::time::Instant;
-
-/// The control positions `captured_controls` reads.
-const CONTROL_VARS: VarSet = VarSet::of(&[
-    Var::Elevator,
-    Var::Aileron,
-    Var::Rudder,
-    Var::Flap,
-    Var::Gear,
-    Var::Spoiler,
-    Var::Airbrake,
-    Var::BrakeLeft,
-    Var::BrakeRight,
-    Var::Steering,
-    Var::Throttle1,
-    Var::Throttle2,
-]);
 
 /// The actuated control positions of every step of the scenario's flight: the case
 /// run with a sample at every step, each sample's controls kept.
@@ -60,7 +44,8 @@ fn captured_controls(case: &Case, u0: &Controls) -> Vec<Controls> {
     let mut every_step = case.clone();
     every_step.output_rate_hz = 1.0 / case.dt_s;
     let mut commands = Vec::new();
-    simulate::run_until(&every_step, CONTROL_VARS, |o| {
+    // (the control positions it reads)
+    simulate::run_until(&every_step, CONTROL_OUTPUTS, |o| {
         let mut c = *u0;
         c.elevator = o[Var::Elevator as usize];
         c.aileron = o[Var::Aileron as usize];

@@ -5,7 +5,7 @@
 //! bit, and the same value of every variable.
 
 use recon::dynamics::Simulation;
-use recon::dynamics::model::N_VARS;
+use recon::dynamics::model::{Controls, Model, N_VARS};
 use recon::scenario::Case;
 use recon::simulate::{self, Flight, RunLog};
 use recon::vars::{self, Var, VarSet};
@@ -74,6 +74,17 @@ fn each_seed_scenario_flies_the_same_flight_as_with_the_full_observation() {
     }
 }
 
+/// A simulation of `case` 50 steps after its initial state with its initial controls
+/// held, and those controls.
+fn after_50_steps<'m>(case: &Case, model: &'m Model) -> (Simulation<'m>, Controls) {
+    let (x0, u0, _) = simulate::initial_state(case, model).expect("initial state");
+    let mut sim = Simulation::new(model, x0, u0, case.dt_s);
+    for _ in 0..50 {
+        sim.step(&u0).expect("steps");
+    }
+    (sim, u0)
+}
+
 #[test]
 fn a_partial_observation_gives_each_asked_variable_exactly() {
     // an airborne trim (no gear contact) and a ground roll (three struts loaded)
@@ -84,11 +95,7 @@ fn a_partial_observation_gives_each_asked_variable_exactly() {
     ] {
         let case = load(rel);
         let model = simulate::model_of(&case);
-        let (x0, u0, _) = simulate::initial_state(&case, &model).expect("initial state");
-        let mut sim = Simulation::new(&model, x0, u0, case.dt_s);
-        for _ in 0..50 {
-            sim.step(&u0).expect("steps");
-        }
+        let (mut sim, u0) = after_50_steps(&case, &model);
         let full = sim.observe();
         let mut asked = 0;
         for &v in vars::ALL {
@@ -150,11 +157,7 @@ fn an_observation_of_the_state_alone_gives_the_evaluations_values() {
     ] {
         let case = load(rel);
         let model = simulate::model_of(&case);
-        let (x0, u0, _) = simulate::initial_state(&case, &model).expect("initial state");
-        let mut sim = Simulation::new(&model, x0, u0, case.dt_s);
-        for _ in 0..50 {
-            sim.step(&u0).expect("steps");
-        }
+        let (mut sim, u0) = after_50_steps(&case, &model);
         let full = sim.observe();
         let check = |asked: VarSet, o: &[f64; N_VARS], what: &str| {
             for v in asked.iter() {

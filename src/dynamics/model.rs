@@ -81,6 +81,22 @@ pub const FORCE_OUTPUTS: VarSet = VarSet::of(&[
     Var::EnergyRate,
 ]);
 
+/// The positions of the controls (the actuators' outputs).
+pub const CONTROL_OUTPUTS: VarSet = VarSet::of(&[
+    Var::Elevator,
+    Var::Aileron,
+    Var::Rudder,
+    Var::Flap,
+    Var::Gear,
+    Var::Spoiler,
+    Var::Airbrake,
+    Var::BrakeLeft,
+    Var::BrakeRight,
+    Var::Steering,
+    Var::Throttle1,
+    Var::Throttle2,
+]);
+
 /// The output variables of the state alone: time, position and heights above the
 /// runway, inertial velocity, attitude, rates, control positions, engine spools and the
 /// inputs of the conditions (no atmosphere, wind or forces).
@@ -109,18 +125,6 @@ pub const KINEMATIC_OUTPUTS: VarSet = VarSet::of(&[
     Var::P,
     Var::Q,
     Var::R,
-    Var::Elevator,
-    Var::Aileron,
-    Var::Rudder,
-    Var::Flap,
-    Var::Gear,
-    Var::Spoiler,
-    Var::Airbrake,
-    Var::BrakeLeft,
-    Var::BrakeRight,
-    Var::Steering,
-    Var::Throttle1,
-    Var::Throttle2,
     Var::Trim,
     Var::Power1,
     Var::Power2,
@@ -130,7 +134,8 @@ pub const KINEMATIC_OUTPUTS: VarSet = VarSet::of(&[
     Var::RunwayMu,
     Var::Mass,
     Var::CgX,
-]);
+])
+.union(CONTROL_OUTPUTS);
 
 /// The output variables of the air data: the atmosphere, the wind and the motion
 /// relative to the air mass. With [`KINEMATIC_OUTPUTS`], latitude and longitude (which

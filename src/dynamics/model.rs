@@ -164,6 +164,20 @@ pub const AIR_OUTPUTS: VarSet = VarSet::of(&[
     Var::EnergyHeight,
 ]);
 
+/// The [`AIR_OUTPUTS`] that depend on the atmosphere (the air's temperature, pressure
+/// and density), the others on the wind and the motion alone.
+const ATMOSPHERE_OUTPUTS: VarSet = VarSet::of(&[
+    Var::PressureAlt,
+    Var::Cas,
+    Var::Ias,
+    Var::Eas,
+    Var::Mach,
+    Var::Qbar,
+    Var::Density,
+    Var::StaticPressure,
+    Var::Temperature,
+]);
+
 /// The variables of the gear loads alone ([`Model::gear_loads`]: no full evaluation).
 pub const GEAR_OUTPUTS: VarSet =
     VarSet::of(&[Var::OnGround, Var::LoadNose, Var::LoadLeft, Var::LoadRight]);
@@ -609,8 +623,25 @@ impl Model {
         r_bn: &Matrix3<f64>,
         wind_gates: &[WindGate; MAX_WIND_GATES],
     ) -> AirData {
-        let h_msl = self.env.plane.altitude_msl_m(pos);
-        let air = self.env.atmosphere.at(h_msl);
+        let mut air_data = self.air_motion(t, pos, vel_b, vel_ned, r_bn, wind_gates);
+        air_data.air = self.env.atmosphere.at(air_data.h_msl);
+        // (1/a is ready before the airspeed: the Mach number waits for a product)
+        air_data.mach = air_data.tas * (1.0 / air_data.air.speed_of_sound_m_s);
+        air_data
+    }
+
+    /// The [`AirData`] of [`Model::air_data`] but the atmosphere's (the air state and
+    /// the Mach number NaN): the wind and the motion relative to the air mass.
+    #[inline(always)]
+    fn air_motion(
+        &self,
+        t: f64,
+        pos: &Vector3<f64>,
+        vel_b: &Vector3<f64>,
+        vel_ned: &Vector3<f64>,
+        r_bn: &Matrix3<f64>,
+        wind_gates: &[WindGate; MAX_WIND_GATES],
+    ) -> AirData {
         let wind = self
             .env
             .wind
@@ -620,9 +651,15 @@ impl Model {
         let vel_air_b = vel_b - wind_b;
         let tas = vel_air_b.norm();
         let v_safe = tas.max(1.0);
+        let nan = f64::NAN;
         AirData {
-            h_msl,
-            air,
+            h_msl: self.env.plane.altitude_msl_m(pos),
+            air: atmosphere::AirState {
+                temperature_k: nan,
+                pressure_pa: nan,
+                density_kg_m3: nan,
+                speed_of_sound_m_s: nan,
+            },
             wind,
             wind_b,
             vel_air_b,
@@ -630,8 +667,7 @@ impl Model {
             v_safe,
             // the divisions by the airspeed as products with its inverse (one division)
             inv_v: 1.0 / v_safe,
-            // (1/a is ready before the airspeed: the Mach number waits for a product)
-            mach: tas * (1.0 / air.speed_of_sound_m_s),
+            mach: nan,
         }
     }
 
@@ -1106,14 +1142,26 @@ impl Model {
         if !needed.intersects(AIR_OUTPUTS) {
             return;
         }
-        let air_data = self.air_data(
-            t,
-            &kinematics.pos,
-            &kinematics.vel_b,
-            &kinematics.vel_ned,
-            &r_nb.transpose(),
-            &u.wind_gates,
-        );
+        // the atmosphere only if a variable of it is asked for
+        let air_data = if needed.intersects(ATMOSPHERE_OUTPUTS) {
+            self.air_data(
+                t,
+                &kinematics.pos,
+                &kinematics.vel_b,
+                &kinematics.vel_ned,
+                &r_nb.transpose(),
+                &u.wind_gates,
+            )
+        } else {
+            self.air_motion(
+                t,
+                &kinematics.pos,
+                &kinematics.vel_b,
+                &kinematics.vel_ned,
+                &r_nb.transpose(),
+                &u.wind_gates,
+            )
+        };
         let nan = f64::NAN;
         let angles = AirAngles {
             alpha: if needed.contains(Var::Alpha) {

@@ -195,7 +195,8 @@ pub struct Executor<'s> {
     task_procs: Vec<usize>,
     state_freeze_procs: Vec<usize>,
     other_procs: Vec<usize>,
-    /// The variables each event reads from the observation (criterion and memorised).
+    /// The variables each event's criterion reads from the observation (those it
+    /// memorises are read at its recognition only).
     event_reads: Vec<VarSet>,
     /// The variables the events looked for read (those not recognised with their
     /// precondition met), and whether an event has changed state since they were listed.
@@ -238,12 +239,7 @@ impl<'s> Executor<'s> {
         let event_reads = scenario
             .events
             .iter()
-            .map(|e| {
-                e.criterion
-                    .variables()
-                    .chain(e.memorize.iter().copied())
-                    .collect()
-            })
+            .map(|e| e.criterion.variables().collect())
             .collect();
         let n_elementary = scenario
             .processes
@@ -663,6 +659,8 @@ impl<'s> Executor<'s> {
         let just = event::update(e, &mut self.events[i], t, o, pre, self.half_step_s);
         self.events_changed |= self.events[i].state != st;
         if just {
+            // the memorised variables, at the recognition only
+            let o = obs.values_of(e.memorize.iter().copied().collect());
             self.log.events.push(Recognition {
                 event: e.id.clone(),
                 name: e.name.clone(),

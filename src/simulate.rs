@@ -79,9 +79,10 @@ pub use crate::scenario::executor::{Ending as RunStatus, RunLog};
 
 /// The executor's observation of a run after a step: a variable is computed when
 /// the executor first asks for it (the recorded ones at a recorded sample); the time
-/// needs no model evaluation, the gear loads alone the struts only, and the other
-/// variables of the forces a full one, whose derivative the next step then reuses
-/// ([`Simulation::observe_into_and_keep`]).
+/// and the other variables of the state need no model evaluation (the air data only
+/// when asked for), the gear loads the struts only, and the other variables of the
+/// forces a full one, whose derivative the next step reuses if the pilot moved no
+/// control ([`Simulation::observe_into_and_keep`]).
 /// A full evaluation gives every variable of the forces (they cost little more than
 /// the evaluation itself), so that it is made at most once per step.
 struct StepObservation<'a, 'm> {

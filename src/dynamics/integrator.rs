@@ -45,8 +45,7 @@
 //! its value and the time; it never panics.
 
 use super::model::{
-    Controls, FORCE_OUTPUTS, GEAR_OUTPUTS, Model, N_STATE, Outputs, StatePart, StateVec, ix,
-    set_gear_outputs,
+    Controls, FORCE_OUTPUTS, GEAR_OUTPUTS, Model, N_STATE, Outputs, StateVec, ix, set_gear_outputs,
 };
 use super::wind::{MAX_WIND_GATES, WindGate};
 use crate::aircraft::{ControlLimit, ControlLimits, MAX_ENGINES};
@@ -167,18 +166,17 @@ pub struct StepHistory {
     end_height_m: f64,
 }
 
-/// An observation's evaluation: the time and state it belongs to, the part of it
-/// that does not depend on the controls, and the derivative (if the observation
-/// evaluated it). Its controls are the simulation's at that time and state (only a
+/// An observation's evaluation of the model: the time and state it belongs to and
+/// the derivative. Its controls are the simulation's at that time and state (only a
 /// step moves them, and a step moves on in time): not copied, but for the check of
 /// that in builds with debug assertions.
 #[derive(Debug, Clone)]
 struct Kept {
+    time_s: f64,
     state: StateVec,
     #[cfg(debug_assertions)]
     controls: Controls,
-    derivative: Option<StateVec>,
-    part: StatePart,
+    derivative: StateVec,
 }
 
 impl Kept {
@@ -187,7 +185,7 @@ impl Kept {
     /// times dearer).
     #[inline]
     fn is_at(&self, t_s: f64, x: &StateVec) -> bool {
-        self.part.kinematics.time_s == t_s && self.state.as_slice() == x.as_slice()
+        self.time_s == t_s && self.state.as_slice() == x.as_slice()
     }
 }
 
@@ -209,23 +207,15 @@ pub fn actuate(current: &mut Controls, command: &Controls, limits: &ControlLimit
     actuate_and_tell::<false>(current, command, limits, dt);
 }
 
-/// What [`actuate_and_tell`] tells: whether any control or input changed, and
-/// whether the W process gates did.
-#[derive(Debug, Clone, Copy)]
-struct Moved {
-    any: bool,
-    wind_gates: bool,
-}
-
-/// [`actuate`], which with `TELL` also tells what changed (without, the comparisons
-/// compile away).
+/// [`actuate`], which with `TELL` also tells whether any control or input changed
+/// (without, the comparisons compile away).
 #[inline(always)]
 fn actuate_and_tell<const TELL: bool>(
     current: &mut Controls,
     command: &Controls,
     limits: &ControlLimits,
     dt: f64,
-) -> Moved {
+) -> bool {
     // every field by name (a new one is a compile error here until it is handled)
     let Controls {
         elevator,
@@ -245,12 +235,11 @@ fn actuate_and_tell<const TELL: bool>(
         wind_gates,
     } = command;
     // the controls without actuators: as commanded
-    let gates_moved = TELL && gates_differ(&current.wind_gates, wind_gates);
     let changed = TELL
         && (current.engine_running != *engine_running
             || current.rain.to_bits() != rain.to_bits()
             || current.runway_mu.map(f64::to_bits) != runway_mu.map(f64::to_bits)
-            || gates_moved);
+            || gates_differ(&current.wind_gates, wind_gates));
     current.engine_running = *engine_running;
     current.rain = *rain;
     current.runway_mu = *runway_mu;
@@ -270,10 +259,7 @@ fn actuate_and_tell<const TELL: bool>(
     for (position, target) in current.throttle.iter_mut().zip(throttle) {
         throttles_moved |= toward::<TELL>(position, *target, &lim.throttle, dt);
     }
-    Moved {
-        any: changed | moved | throttles_moved,
-        wind_gates: gates_moved,
-    }
+    changed | moved | throttles_moved
 }
 
 /// Whether two sets of W process gates differ in any bit (one branch for all of
@@ -396,24 +382,20 @@ impl<'m> Simulation<'m> {
         // the previous step's controls are the ones before the actuators move them:
         // told whether they did (AB2 needs them unchanged, and so does a kept derivative)
         let limits = &self.model.aircraft.controls;
-        let moved = actuate_and_tell::<true>(&mut self.controls, command, limits, dt);
-        let controls_held = !moved.any;
+        let controls_held = !actuate_and_tell::<true>(&mut self.controls, command, limits, dt);
         let u = &self.controls;
         let t = self.time_s;
         let x = &self.state;
         let m = self.model;
         let k1 = match &self.kept {
-            // observed at this very time and state, so with the controls before the
-            // actuators moved them: the same numbers if they have not moved, or from the
-            // observation's control-free part if its wind gates have not
-            Some(k) if k.is_at(t, x) => {
+            // evaluated at this very time and state, with the controls before the
+            // actuators moved them: the same numbers if they have not moved (a fresh
+            // evaluation if they have: one that reused the observation's state part would
+            // take no less time, its work overlapping the rest of the evaluation's)
+            Some(k) if controls_held && k.is_at(t, x) => {
                 #[cfg(debug_assertions)]
-                debug_assert!(!controls_held || k.controls == *u);
-                match k.derivative {
-                    Some(derivative) if controls_held => derivative,
-                    _ if !moved.wind_gates => m.derivatives_with(&k.part, x, u, None, None),
-                    _ => m.derivatives(t, x, u, None, None),
-                }
+                debug_assert!(k.controls == *u);
+                k.derivative
             }
             _ => m.derivatives(t, x, u, None, None),
         };
@@ -492,8 +474,7 @@ impl<'m> Simulation<'m> {
     /// [`Simulation::observe`], keeping the derivative the observation evaluates: the
     /// next step uses it as its first stage if its actuated controls are the ones
     /// observed (and time and state have not been changed meanwhile), which saves one
-    /// of the step's model evaluations and gives the same numbers; if only the controls
-    /// moved, the stage reuses the observation's control-free part ([`StatePart`]).
+    /// of the step's model evaluations and gives the same numbers.
     pub fn observe_and_keep(&mut self) -> Outputs {
         let mut o = [0.0; super::model::N_VARS];
         self.observe_into_and_keep(VarSet::ALL, &mut o);
@@ -502,12 +483,9 @@ impl<'m> Simulation<'m> {
 
     /// [`Simulation::observe_and_keep`] of the variables in `needed` (the others are
     /// left exact or NaN, see [`Model::derivatives`]), written into `o`. If none of
-    /// them needs the forces ([`FORCE_OUTPUTS`]), the observation is the state part
-    /// of an evaluation only, and the next step's first stage reuses that part; if
-    /// the only ones are the gear loads ([`GEAR_OUTPUTS`]), the struts are evaluated
-    /// without the rest of the forces ([`Model::gear_loads`]). A
-    /// second observation at the same time, state and controls (more variables)
-    /// reuses the state part of the first.
+    /// them needs the forces ([`FORCE_OUTPUTS`]) other than the gear loads, the
+    /// observation evaluates nothing and keeps nothing
+    /// ([`StateObserver::observe_state_into`]).
     pub fn observe_into_and_keep(&mut self, needed: VarSet, o: &mut Outputs) {
         self.state_and_observer().1.observe_into_and_keep(needed, o);
     }
@@ -579,19 +557,14 @@ impl StateObserver<'_, '_> {
     }
 
     /// The variables of `needed`, of the forces ([`FORCE_OUTPUTS`]) the gear loads
-    /// ([`GEAR_OUTPUTS`]) only, written into `o`: from the state part kept if there is
-    /// one at this point, else [`Model::observe_state_into`] (and the struts alone,
-    /// [`Model::gear_loads`]); nothing is kept (the next step evaluates its first stage
-    /// itself, as it does without an observation).
+    /// ([`GEAR_OUTPUTS`]) only, written into `o`: [`Model::observe_state_into`] (and the
+    /// struts alone, [`Model::gear_loads`]); nothing is kept (the next step evaluates
+    /// its first stage itself, as it does without an observation).
     #[inline]
     pub fn observe_state_into(&self, needed: VarSet, o: &mut Outputs) {
         debug_assert!(!needed.difference(GEAR_OUTPUTS).intersects(FORCE_OUTPUTS));
         let (model, t, x, u) = (self.model, self.time_s, self.state, self.controls);
-        let state_needed = needed.difference(GEAR_OUTPUTS);
-        match &*self.kept {
-            Some(k) if k.is_at(t, x) => model.state_outputs(&k.part, x, u, o, state_needed),
-            _ => model.observe_state_into(t, x, u, o, state_needed),
-        }
+        model.observe_state_into(t, x, u, o, needed.difference(GEAR_OUTPUTS));
         if needed.intersects(GEAR_OUTPUTS) {
             set_gear_outputs(o, &model.gear_loads(t, x, u));
         }
@@ -599,43 +572,32 @@ impl StateObserver<'_, '_> {
 
     /// [`Simulation::observe_into_and_keep`].
     pub fn observe_into_and_keep(&mut self, needed: VarSet, o: &mut Outputs) {
-        let model = self.model;
-        let u = self.controls;
-        let kept = match &mut *self.kept {
-            // (at this time and state the controls are the same: see `Kept`)
-            Some(k) if k.is_at(self.time_s, self.state) => k,
-            // an earlier point's: overwritten in place (no copy of a new one)
+        if !needed.difference(GEAR_OUTPUTS).intersects(FORCE_OUTPUTS) {
+            self.observe_state_into(needed, o);
+            return;
+        }
+        let (t, x, u) = (self.time_s, self.state, self.controls);
+        let derivative = self.model.derivatives(t, x, u, Some((o, needed)), None);
+        match &mut *self.kept {
+            // an earlier point's: overwritten in place
             Some(k) => {
-                k.state = *self.state;
+                k.time_s = t;
+                k.state = *x;
                 #[cfg(debug_assertions)]
                 {
                     k.controls = *u;
                 }
-                k.derivative = None;
-                k.part = model.state_part(self.time_s, self.state, &u.wind_gates);
-                k
+                k.derivative = derivative;
             }
-            None => self.kept.insert(Kept {
-                state: *self.state,
-                #[cfg(debug_assertions)]
-                controls: *u,
-                derivative: None,
-                part: model.state_part(self.time_s, self.state, &u.wind_gates),
-            }),
-        };
-        #[cfg(debug_assertions)]
-        debug_assert!(kept.controls == *u);
-        let forces = needed.intersects(FORCE_OUTPUTS);
-        if forces && !needed.difference(GEAR_OUTPUTS).intersects(FORCE_OUTPUTS) {
-            // the gear loads only: the struts without the aerodynamics
-            model.state_outputs(&kept.part, &kept.state, u, o, needed);
-            let loads = model.gear_loads(self.time_s, &kept.state, u);
-            set_gear_outputs(o, &loads);
-        } else if forces {
-            kept.derivative =
-                Some(model.derivatives_with(&kept.part, &kept.state, u, Some((o, needed)), None));
-        } else {
-            model.state_outputs(&kept.part, &kept.state, u, o, needed);
+            None => {
+                *self.kept = Some(Kept {
+                    time_s: t,
+                    state: *x,
+                    #[cfg(debug_assertions)]
+                    controls: *u,
+                    derivative,
+                })
+            }
         }
     }
 }

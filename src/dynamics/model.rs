@@ -415,8 +415,8 @@ fn qbar_of(air: &atmosphere::AirState, tas: f64) -> f64 {
 }
 
 /// The part of one evaluation of the model that depends on time, state and the
-/// wind gates only (see [`Model::state_part`]): what a second evaluation at the
-/// same point with other control positions can reuse.
+/// wind gates only (see [`Model::state_part`]), the same for any other control
+/// positions.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StatePart {
     pub kinematics: Kinematics,
@@ -612,28 +612,11 @@ impl Model {
     }
 
     /// The [`AirData`] at time `t` of a CG at `pos` moving at `vel_b` (body axes;
-    /// `vel_ned` in NED, `r_bn` the rotation NED → body) with the W processes' gates.
+    /// `vel_ned` in NED, `r_bn` the rotation NED → body) with the W processes' gates,
+    /// but the atmosphere's (the air state and the Mach number NaN, see
+    /// [`Model::add_atmosphere`]): the wind and the motion relative to the air mass.
     #[inline(always)]
-    pub fn air_data(
-        &self,
-        t: f64,
-        pos: &Vector3<f64>,
-        vel_b: &Vector3<f64>,
-        vel_ned: &Vector3<f64>,
-        r_bn: &Matrix3<f64>,
-        wind_gates: &[WindGate; MAX_WIND_GATES],
-    ) -> AirData {
-        let mut air_data = self.air_motion(t, pos, vel_b, vel_ned, r_bn, wind_gates);
-        air_data.air = self.env.atmosphere.at(air_data.h_msl);
-        // (1/a is ready before the airspeed: the Mach number waits for a product)
-        air_data.mach = air_data.tas * (1.0 / air_data.air.speed_of_sound_m_s);
-        air_data
-    }
-
-    /// The [`AirData`] of [`Model::air_data`] but the atmosphere's (the air state and
-    /// the Mach number NaN): the wind and the motion relative to the air mass.
-    #[inline(always)]
-    fn air_motion(
+    pub fn air_motion(
         &self,
         t: f64,
         pos: &Vector3<f64>,
@@ -671,6 +654,15 @@ impl Model {
         }
     }
 
+    /// Completes [`Model::air_motion`]'s air data with the atmosphere at its altitude
+    /// and the Mach number.
+    #[inline(always)]
+    pub fn add_atmosphere(&self, air_data: &mut AirData) {
+        air_data.air = self.env.atmosphere.at(air_data.h_msl);
+        // (1/a is ready before the airspeed: the Mach number waits for a product)
+        air_data.mach = air_data.tas * (1.0 / air_data.air.speed_of_sound_m_s);
+    }
+
     /// The part of an evaluation that depends on time, state and the wind gates
     /// only, not on the other controls: atmosphere, wind, air data, attitude.
     #[inline(always)]
@@ -691,7 +683,8 @@ impl Model {
             ..
         } = kinematics;
         let r_bn = r_nb.transpose();
-        let air_data = self.air_data(t, &pos, &vel_b, &vel_ned, &r_bn, wind_gates);
+        let mut air_data = self.air_motion(t, &pos, &vel_b, &vel_ned, &r_bn, wind_gates);
+        self.add_atmosphere(&mut air_data);
         let AirData {
             h_msl,
             air,
@@ -1142,26 +1135,18 @@ impl Model {
         if !needed.intersects(AIR_OUTPUTS) {
             return;
         }
+        let mut air_data = self.air_motion(
+            t,
+            &kinematics.pos,
+            &kinematics.vel_b,
+            &kinematics.vel_ned,
+            &r_nb.transpose(),
+            &u.wind_gates,
+        );
         // the atmosphere only if a variable of it is asked for
-        let air_data = if needed.intersects(ATMOSPHERE_OUTPUTS) {
-            self.air_data(
-                t,
-                &kinematics.pos,
-                &kinematics.vel_b,
-                &kinematics.vel_ned,
-                &r_nb.transpose(),
-                &u.wind_gates,
-            )
-        } else {
-            self.air_motion(
-                t,
-                &kinematics.pos,
-                &kinematics.vel_b,
-                &kinematics.vel_ned,
-                &r_nb.transpose(),
-                &u.wind_gates,
-            )
-        };
+        if needed.intersects(ATMOSPHERE_OUTPUTS) {
+            self.add_atmosphere(&mut air_data);
+        }
         let nan = f64::NAN;
         let angles = AirAngles {
             alpha: if needed.contains(Var::Alpha) {

@@ -265,12 +265,6 @@ impl VarSet {
         other.0 & !self.0 == 0
     }
 
-    /// The variables of the set that are also in `other`.
-    #[inline]
-    pub const fn intersection(self, other: VarSet) -> VarSet {
-        VarSet(self.0 & other.0)
-    }
-
     /// The variables of the set that are not in `other`.
     #[inline]
     pub const fn difference(self, other: VarSet) -> VarSet {

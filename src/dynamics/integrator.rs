@@ -578,27 +578,13 @@ impl StateObserver<'_, '_> {
         }
         let (t, x, u) = (self.time_s, self.state, self.controls);
         let derivative = self.model.derivatives(t, x, u, Some((o, needed)), None);
-        match &mut *self.kept {
-            // an earlier point's: overwritten in place
-            Some(k) => {
-                k.time_s = t;
-                k.state = *x;
-                #[cfg(debug_assertions)]
-                {
-                    k.controls = *u;
-                }
-                k.derivative = derivative;
-            }
-            None => {
-                *self.kept = Some(Kept {
-                    time_s: t,
-                    state: *x,
-                    #[cfg(debug_assertions)]
-                    controls: *u,
-                    derivative,
-                })
-            }
-        }
+        *self.kept = Some(Kept {
+            time_s: t,
+            state: *x,
+            #[cfg(debug_assertions)]
+            controls: *u,
+            derivative,
+        });
     }
 }
 

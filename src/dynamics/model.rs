@@ -616,7 +616,7 @@ impl Model {
     /// but the atmosphere's (the air state and the Mach number NaN, see
     /// [`Model::add_atmosphere`]): the wind and the motion relative to the air mass.
     #[inline(always)]
-    pub fn air_motion(
+    fn air_motion(
         &self,
         t: f64,
         pos: &Vector3<f64>,
@@ -657,7 +657,7 @@ impl Model {
     /// Completes [`Model::air_motion`]'s air data with the atmosphere at its altitude
     /// and the Mach number.
     #[inline(always)]
-    pub fn add_atmosphere(&self, air_data: &mut AirData) {
+    fn add_atmosphere(&self, air_data: &mut AirData) {
         air_data.air = self.env.atmosphere.at(air_data.h_msl);
         // (1/a is ready before the airspeed: the Mach number waits for a product)
         air_data.mach = air_data.tas * (1.0 / air_data.air.speed_of_sound_m_s);

@@ -131,6 +131,10 @@ impl Observation for StepObservation<'_, '_> {
         *self.computed = ask;
         self.values
     }
+
+    fn values(&self) -> &Outputs {
+        self.values
+    }
 }
 
 /// What an observation of `vars` computes: those, and all the variables of the forces

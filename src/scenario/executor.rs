@@ -11,7 +11,7 @@ use super::schedule::ControlId;
 use crate::dynamics::model::{Controls, Model, Outputs, StateVec, ix};
 use crate::dynamics::wind::{MAX_WIND_GATES, WindGate};
 use crate::dynamics::{Divergence, Simulation};
-use crate::pilot::{Action, Goal, ObserverRun, TaskRun};
+use crate::pilot::{Action, ElementaryObserver, Goal, ObserverRun, Task, TaskRun};
 use crate::vars::{Var, VarSet};
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -24,11 +24,18 @@ pub trait Observation {
     /// The values, the variables of `vars` among them exact (the others may be
     /// stale or NaN: not to be read).
     fn values_of(&mut self, vars: VarSet) -> &Outputs;
+
+    /// The values as they stand: those of the variables asked for so far exact.
+    fn values(&self) -> &Outputs;
 }
 
 /// All variables, computed beforehand.
 impl Observation for Outputs {
     fn values_of(&mut self, _vars: VarSet) -> &Outputs {
+        self
+    }
+
+    fn values(&self) -> &Outputs {
         self
     }
 }
@@ -66,13 +73,13 @@ pub struct RunLog {
 }
 
 /// An elementary observer of an active observer process, as the executor walks it:
-/// process `k`, observer `j`, its variable, and its next observation (a copy of
+/// observer `j` of process `k`, and its next observation (a copy of
 /// [`ObserverRun::next_observation_s`], kept with each observation).
 #[derive(Debug, Clone, Copy)]
-struct ActiveObserver {
+struct ActiveObserver<'s> {
     k: usize,
     j: usize,
-    variable: Var,
+    observer: &'s ElementaryObserver,
     next_s: f64,
 }
 
@@ -80,8 +87,9 @@ struct ActiveObserver {
 /// control `ci`, and copies of the task's next update time and value of it (kept
 /// with each update), which the control holds between updates.
 #[derive(Debug, Clone, Copy)]
-struct ActiveTaskControl {
+struct ActiveTaskControl<'s> {
     k: usize,
+    task: &'s Task,
     ci: usize,
     control: ControlId,
     next_update_s: f64,
@@ -162,8 +170,8 @@ pub struct Executor<'s> {
     procedure_moves: Vec<(f64, f64)>,
     /// The elementary observers of the active observer processes, and the controls
     /// of the active task processes, in the order of work.
-    active_observers: Vec<ActiveObserver>,
-    active_task_controls: Vec<ActiveTaskControl>,
+    active_observers: Vec<ActiveObserver<'s>>,
+    active_task_controls: Vec<ActiveTaskControl<'s>>,
     /// The terms of the active observers in the updates of `active_task_controls`.
     active_feeds: Vec<FeedTerm>,
     /// The earliest next observation of the active observers (−∞: not known, look):
@@ -327,8 +335,9 @@ impl<'s> Executor<'s> {
             lists_stale: true,
             active_others: self.active_others.clone(),
             procedure_moves: self.procedure_moves.clone(),
-            active_observers: self.active_observers.clone(),
-            active_task_controls: self.active_task_controls.clone(),
+            // (lists of the old scenario's elements: room for as many)
+            active_observers: Vec::with_capacity(self.active_observers.capacity()),
+            active_task_controls: Vec::with_capacity(self.active_task_controls.capacity()),
             active_feeds: self.active_feeds.clone(),
             next_observation_s: self.next_observation_s,
             pending_opens: self.pending_opens,
@@ -382,6 +391,8 @@ impl<'s> Executor<'s> {
         self.stop.as_ref()
     }
 
+    #[cold]
+    #[inline(never)]
     fn transition(&mut self, k: usize, t: f64, to: ProcessState, reason: &str) {
         let from = self.procs[k].state();
         if from == to {
@@ -414,50 +425,17 @@ impl<'s> Executor<'s> {
         previous: &Controls,
         model: &Model,
     ) {
-        let sc = self.scenario;
-        let dt = 2.0 * self.half_step_s;
         // 0. what the step reads, asked for at once: one observation of the state for
         // the events looked for and the observers due together (each then reads its own)
-        if std::mem::take(&mut self.events_changed) {
-            self.looked_for_reads = self.events_reads();
-            self.list_working_events();
+        if self.events_changed {
+            self.relist_events();
         }
         let reads = self.step_reads(t);
         if !reads.is_empty() {
             obs.values_of(reads);
         }
-        // 1. events: those with something to do; after a recognition the rest in order,
-        // as its recognition may meet their precondition at this very step
-        let mut recognized_now = false;
-        let mut recognized_for_good = false;
-        let mut w = 0;
-        while w < self.working_events.len() {
-            let i = self.working_events[w];
-            w += 1;
-            // (a working event's precondition is met)
-            let (just, for_good) = self.update_event(i, t, obs, true);
-            recognized_for_good |= for_good;
-            if just {
-                recognized_now = true;
-                for v in 0..self.live_events.len() {
-                    let k = self.live_events[v];
-                    if k > i {
-                        let pre = sc.events[k]
-                            .if_event
-                            .is_none_or(|j| self.events[j].happened());
-                        let (just, for_good) = self.update_event(k, t, obs, pre);
-                        recognized_for_good |= for_good;
-                        recognized_now |= just;
-                    }
-                }
-                break;
-            }
-        }
-        if recognized_for_good {
-            let events = &self.events;
-            self.live_events
-                .retain(|&i| events[i].state != EventState::Recognized);
-        }
+        // 1. events: those with something to do
+        let recognized_now = !self.working_events.is_empty() && self.update_events(t, obs);
         // 2. opening and closing: a process opens or closes when its source or target
         // event is just recognised (now), or when its delayed opening is due
         if recognized_now || self.pending_opens > 0 {
@@ -465,7 +443,7 @@ impl<'s> Executor<'s> {
         }
         // 3. arbitration: of open processes sharing a control, the highest priority runs
         // (recomputed only when a process changed state)
-        if std::mem::take(&mut self.dirty) {
+        if self.dirty {
             self.arbitrate(t);
         }
         // 4. the command: what each step walks is listed anew only after a change of state
@@ -483,6 +461,145 @@ impl<'s> Executor<'s> {
             // (without W processes every command's gates are the initial ones)
             cmd.wind_gates = previous.wind_gates;
         }
+        let yaw_damper = if self.active_others.is_empty() {
+            0.0
+        } else {
+            self.drive_others(t, obs, state, cmd, previous, model)
+        };
+        // observers observe (those with an observation due: the others would only
+        // repeat their error); tasks move their controls
+        if t + self.half_step_s >= self.next_observation_s {
+            self.observe(t, obs);
+        }
+        let due_by = t + self.half_step_s;
+        for i in 0..self.active_task_controls.len() {
+            let tc = &self.active_task_controls[i];
+            // between updates the control holds the task's value (what `Task::update`
+            // returns when not due); the observers' errors count only at an update
+            let (control, v) = (tc.control, tc.value);
+            let v = if due_by >= tc.next_update_s {
+                self.update_task_control(i, t)
+            } else {
+                v
+            };
+            control.set(cmd, v);
+        }
+        cmd.rudder = model
+            .aircraft
+            .controls
+            .rudder
+            .clamp(cmd.rudder + yaw_damper);
+    }
+
+    /// Step 1 of [`Executor::command`]: the events with something to do, in order;
+    /// after a recognition the rest in order, as it may meet their precondition at
+    /// this very step. Returns whether an event was recognised.
+    fn update_events(&mut self, t: f64, obs: &mut impl Observation) -> bool {
+        let mut w = 0;
+        while w < self.working_events.len() {
+            let i = self.working_events[w];
+            w += 1;
+            // (a working event's precondition is met)
+            let (just, for_good) = self.update_event(i, t, obs, true);
+            if just {
+                self.update_after_recognition(i, t, obs, for_good);
+                return true;
+            }
+            if for_good {
+                self.forget_recognized_events();
+            }
+        }
+        false
+    }
+
+    /// After event `i` was just recognised at `t` (`for_good`: for good), the live
+    /// events after it in order, with their preconditions as they stand now.
+    #[cold]
+    #[inline(never)]
+    fn update_after_recognition(
+        &mut self,
+        i: usize,
+        t: f64,
+        obs: &mut impl Observation,
+        for_good: bool,
+    ) {
+        let sc = self.scenario;
+        let mut recognized_for_good = for_good;
+        for v in 0..self.live_events.len() {
+            let k = self.live_events[v];
+            if k > i {
+                let pre = sc.events[k]
+                    .if_event
+                    .is_none_or(|j| self.events[j].happened());
+                if pre && self.events[k].state == EventState::NotRecognized {
+                    // (looked for: what it reads, asked for if the step has not yet)
+                    obs.values_of(self.event_reads[k]);
+                }
+                let (_, for_good) = self.update_event(k, t, obs, pre);
+                recognized_for_good |= for_good;
+            }
+        }
+        if recognized_for_good {
+            self.forget_recognized_events();
+        }
+    }
+
+    /// Drops the events recognised for good from the live ones.
+    #[cold]
+    #[inline(never)]
+    fn forget_recognized_events(&mut self) {
+        let events = &self.events;
+        self.live_events
+            .retain(|&i| events[i].state != EventState::Recognized);
+    }
+
+    /// The events' lists anew after an event changed state: what those looked for
+    /// read, and those with something to do.
+    #[cold]
+    #[inline(never)]
+    fn relist_events(&mut self) {
+        self.events_changed = false;
+        self.looked_for_reads = self.events_reads();
+        self.list_working_events();
+    }
+
+    /// Task control `i` of `active_task_controls` at its update at `t`: its value from
+    /// the errors of the observers that feed it. Returns the value.
+    #[inline(never)]
+    fn update_task_control(&mut self, i: usize, t: f64) -> f64 {
+        let tc = self.active_task_controls[i];
+        let (k, ci) = (tc.k, tc.ci);
+        let (mut rate, mut offset) = (0.0, 0.0);
+        for f in &self.active_feeds[tc.feeds.0..tc.feeds.1] {
+            let u = f.gain * self.procs[f.j].observers[f.m].error;
+            match f.action {
+                Action::Integral => rate += u,
+                Action::Proportional => offset += u,
+            }
+        }
+        // the task's limits lie inside the aircraft's
+        let run = &mut self.procs[k].task;
+        let v = tc.task.update(run, ci, t, rate, offset, self.half_step_s);
+        self.active_task_controls[i].next_update_s = run.next_update_s[ci];
+        self.active_task_controls[i].value = v;
+        v
+    }
+
+    /// Step 4 of [`Executor::command`] for the processes of `active_others` (W, R, Y,
+    /// procedures, control histories and freezes, the yaw damper): their part of the
+    /// command. Returns the yaw damper's rudder.
+    #[inline(never)]
+    fn drive_others(
+        &mut self,
+        t: f64,
+        obs: &mut impl Observation,
+        state: &StateVec,
+        cmd: &mut Controls,
+        previous: &Controls,
+        model: &Model,
+    ) -> f64 {
+        let sc = self.scenario;
+        let dt = 2.0 * self.half_step_s;
         let limits = &model.aircraft.controls;
         let mut yaw_damper = 0.0;
         // the next entry of `procedure_moves`
@@ -591,41 +708,7 @@ impl<'s> Executor<'s> {
             }
         }
         debug_assert_eq!(moves, self.procedure_moves.len());
-        // observers observe (those with an observation due: the others would only
-        // repeat their error); tasks move their controls
-        if t + self.half_step_s >= self.next_observation_s {
-            self.observe(t, obs);
-        }
-        let due_by = t + self.half_step_s;
-        for i in 0..self.active_task_controls.len() {
-            let tc = self.active_task_controls[i];
-            // between updates the control holds the task's value (what `Task::update`
-            // returns when not due); the observers' errors count only at an update
-            let v = if due_by >= tc.next_update_s {
-                let (k, ci) = (tc.k, tc.ci);
-                let Kind::Task(task) = &sc.processes[k].kind else {
-                    continue;
-                };
-                let (mut rate, mut offset) = (0.0, 0.0);
-                for f in &self.active_feeds[tc.feeds.0..tc.feeds.1] {
-                    let u = f.gain * self.procs[f.j].observers[f.m].error;
-                    match f.action {
-                        Action::Integral => rate += u,
-                        Action::Proportional => offset += u,
-                    }
-                }
-                // the task's limits lie inside the aircraft's
-                let run = &mut self.procs[k].task;
-                let v = task.update(run, ci, t, rate, offset, self.half_step_s);
-                self.active_task_controls[i].next_update_s = run.next_update_s[ci];
-                self.active_task_controls[i].value = v;
-                v
-            } else {
-                tc.value
-            };
-            tc.control.set(cmd, v);
-        }
-        cmd.rudder = limits.rudder.clamp(cmd.rudder + yaw_damper);
+        yaw_damper
     }
 
     /// Event `i` at `t`, as the events stand now (`pre`: whether its precondition is
@@ -649,34 +732,40 @@ impl<'s> Executor<'s> {
             // (event::update would return at once)
             return (false, false);
         }
-        // only an event looked for with its precondition met reads its variables
-        let looked_for = st == EventState::NotRecognized;
-        let o = obs.values_of(if looked_for {
-            self.event_reads[i]
-        } else {
-            VarSet::EMPTY
-        });
+        // (only an event looked for with its precondition met reads its variables: the
+        // step has asked for them, see `Executor::step_reads`, or the caller has)
+        let o = obs.values();
         let just = event::update(e, &mut self.events[i], t, o, pre, self.half_step_s);
         self.events_changed |= self.events[i].state != st;
         if just {
-            // the memorised variables, at the recognition only
-            let o = obs.values_of(e.memorize.iter().copied().collect());
-            self.log.events.push(Recognition {
-                event: e.id.clone(),
-                name: e.name.clone(),
-                time_s: t,
-                memorized: e.memorize.iter().map(|v| (*v, o[*v as usize])).collect(),
-            });
-            if e.stop && self.stop.is_none() {
-                self.stop = Some((e.id.clone(), t));
-            }
+            self.log_recognition(i, t, obs);
         }
         (just, self.events[i].state == EventState::Recognized)
+    }
+
+    /// Event `i` just recognised at `t`: its recognition logged with the memorised
+    /// variables (read at the recognition only), and the stop if it is the stop event.
+    #[cold]
+    #[inline(never)]
+    fn log_recognition(&mut self, i: usize, t: f64, obs: &mut impl Observation) {
+        let e = &self.scenario.events[i];
+        let o = obs.values_of(e.memorize.iter().copied().collect());
+        self.log.events.push(Recognition {
+            event: e.id.clone(),
+            name: e.name.clone(),
+            time_s: t,
+            memorized: e.memorize.iter().map(|v| (*v, o[*v as usize])).collect(),
+        });
+        if e.stop && self.stop.is_none() {
+            self.stop = Some((e.id.clone(), t));
+        }
     }
 
     /// Lists the events with something to do ([`Executor::update_event`] would do more
     /// than return): not recognised for good, and looked for with the precondition met
     /// unless already recognised (a precondition once met stays met).
+    #[cold]
+    #[inline(never)]
     fn list_working_events(&mut self) {
         let sc = self.scenario;
         self.working_events.clear();
@@ -693,6 +782,8 @@ impl<'s> Executor<'s> {
 
     /// Step 2 of [`Executor::command`]: processes open when their source event is
     /// just recognised (after their delay) and close when their target event is.
+    #[cold]
+    #[inline(never)]
     fn open_and_close(&mut self, t: f64, state: &StateVec, previous: &Controls) {
         let sc = self.scenario;
         for k in 0..sc.processes.len() {
@@ -725,7 +816,10 @@ impl<'s> Executor<'s> {
 
     /// Step 3 of [`Executor::command`]: of the open processes sharing a control, the
     /// one of the highest priority runs, the others are frozen.
+    #[cold]
+    #[inline(never)]
     fn arbitrate(&mut self, t: f64) {
+        self.dirty = false;
         let sc = self.scenario;
         for k in 0..sc.processes.len() {
             if !self.procs[k].is_open() {
@@ -768,6 +862,8 @@ impl<'s> Executor<'s> {
     /// observers and the controls of the active tasks (the lists have room for all: no
     /// allocation). A task that has just become active starts from the controls'
     /// present values (`previous`).
+    #[cold]
+    #[inline(never)]
     fn make_lists(&mut self, t: f64, previous: &Controls, model: &Model) {
         let sc = self.scenario;
         self.taken_over.clear();
@@ -836,7 +932,7 @@ impl<'s> Executor<'s> {
                     self.active_observers.push(ActiveObserver {
                         k,
                         j,
-                        variable: eo.variable,
+                        observer: eo,
                         next_s: run.next_observation_s(),
                     });
                 }
@@ -871,6 +967,7 @@ impl<'s> Executor<'s> {
                 }
                 self.active_task_controls.push(ActiveTaskControl {
                     k,
+                    task,
                     ci,
                     control: *c,
                     next_update_s: run.next_update_s[ci],
@@ -918,6 +1015,7 @@ impl<'s> Executor<'s> {
 
     /// Lists the active observers with an observation due by `due_by`, their variables,
     /// and the earliest next observation of the others.
+    #[inline(never)]
     fn list_due_observers(&mut self, due_by: f64) {
         let mut due = VarSet::EMPTY;
         self.due_observers.clear();
@@ -928,7 +1026,7 @@ impl<'s> Executor<'s> {
             if waits {
                 next_s = earliest(next_s, a.next_s);
             } else {
-                due.insert(a.variable);
+                due.insert(a.observer.variable);
                 self.due_observers.push(i);
             }
         }
@@ -939,8 +1037,8 @@ impl<'s> Executor<'s> {
 
     /// The active observers with an observation due at `t` observe (the variables of
     /// all of them asked for at once); the earliest next observation is kept.
+    #[inline(never)]
     fn observe(&mut self, t: f64, obs: &mut impl Observation) {
-        let sc = self.scenario;
         if !std::mem::take(&mut self.due_listed) {
             self.list_due_observers(t + self.half_step_s);
             self.due_listed = false;
@@ -951,20 +1049,17 @@ impl<'s> Executor<'s> {
             let o = obs.values_of(self.due_reads);
             for d in 0..self.due_observers.len() {
                 let i = self.due_observers[d];
-                let (k, j) = (self.active_observers[i].k, self.active_observers[i].j);
-                if let Kind::Observer(list) = &sc.processes[k].kind {
-                    let eo = &list[j];
-                    let x = o[eo.variable as usize];
-                    let goal = match eo.goal {
-                        Goal::Constant(g) => Some(g),
-                        Goal::History(h) => self.history_value(h, t),
-                    };
-                    if let Some(goal) = goal {
-                        let run = &mut self.procs[k].observers[j];
-                        eo.observe(run, t, x, goal, self.half_step_s);
-                    }
+                let ActiveObserver { k, j, observer, .. } = self.active_observers[i];
+                let x = o[observer.variable as usize];
+                let goal = match observer.goal {
+                    Goal::Constant(g) => Some(g),
+                    Goal::History(h) => self.history_value(h, t),
+                };
+                let run = &mut self.procs[k].observers[j];
+                if let Some(goal) = goal {
+                    observer.observe(run, t, x, goal, self.half_step_s);
                 }
-                let observed_next_s = self.procs[k].observers[j].next_observation_s();
+                let observed_next_s = run.next_observation_s();
                 self.active_observers[i].next_s = observed_next_s;
                 next_s = earliest(next_s, observed_next_s);
             }

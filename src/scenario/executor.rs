@@ -73,14 +73,16 @@ pub struct RunLog {
 }
 
 /// An elementary observer of an active observer process, as the executor walks it:
-/// observer `j` of process `k`, and its next observation (a copy of
-/// [`ObserverRun::next_observation_s`], kept with each observation).
+/// observer `j` of process `k`, and its next observation and error (copies of
+/// [`ObserverRun::next_observation_s`] and [`ObserverRun::error`], kept with each
+/// observation).
 #[derive(Debug, Clone, Copy)]
 struct ActiveObserver<'s> {
     k: usize,
     j: usize,
     observer: &'s ElementaryObserver,
     next_s: f64,
+    error: f64,
 }
 
 /// A control of an active task process, as the executor walks it: process `k`, its
@@ -98,13 +100,13 @@ struct ActiveTaskControl<'s> {
     feeds: (usize, usize),
 }
 
-/// An active elementary observer's term in a task control's update: observer `m`
-/// of process `j`, its gain and action (copies of the scenario's, made with the
-/// lists: a scenario with other values, [`Executor::with_scenario`], lists anew).
+/// An active elementary observer's term in a task control's update: entry `observer`
+/// of [`Executor::active_observers`], its gain and action (copies of the scenario's,
+/// made with the lists: a scenario with other values, [`Executor::with_scenario`],
+/// lists anew).
 #[derive(Debug, Clone, Copy)]
 struct FeedTerm {
-    j: usize,
-    m: usize,
+    observer: usize,
     gain: f64,
     action: Action,
 }
@@ -571,7 +573,7 @@ impl<'s> Executor<'s> {
         let (k, ci) = (tc.k, tc.ci);
         let (mut rate, mut offset) = (0.0, 0.0);
         for f in &self.active_feeds[tc.feeds.0..tc.feeds.1] {
-            let u = f.gain * self.procs[f.j].observers[f.m].error;
+            let u = f.gain * self.active_observers[f.observer].error;
             match f.action {
                 Action::Integral => rate += u,
                 Action::Proportional => offset += u,
@@ -934,6 +936,7 @@ impl<'s> Executor<'s> {
                         j,
                         observer: eo,
                         next_s: run.next_observation_s(),
+                        error: run.error,
                     });
                 }
             }
@@ -954,14 +957,17 @@ impl<'s> Executor<'s> {
             for (ci, c) in task.controls.iter().enumerate() {
                 let from = self.active_feeds.len();
                 for &(j, m) in &self.feeds[k][ci] {
-                    if let (Kind::Observer(list), ProcessState::Active) =
-                        (&sc.processes[j].kind, self.procs[j].state())
+                    // (an active observer process's elementary observers are listed
+                    // together, in order)
+                    if self.procs[j].state() == ProcessState::Active
+                        && let Some(first) = self.active_observers.iter().position(|a| a.k == j)
                     {
+                        let a = &self.active_observers[first + m];
+                        debug_assert_eq!((a.k, a.j), (j, m));
                         self.active_feeds.push(FeedTerm {
-                            j,
-                            m,
-                            gain: list[m].gain,
-                            action: list[m].action,
+                            observer: first + m,
+                            gain: a.observer.gain,
+                            action: a.observer.action,
                         });
                     }
                 }
@@ -1061,6 +1067,7 @@ impl<'s> Executor<'s> {
                 }
                 let observed_next_s = run.next_observation_s();
                 self.active_observers[i].next_s = observed_next_s;
+                self.active_observers[i].error = run.error;
                 next_s = earliest(next_s, observed_next_s);
             }
         }

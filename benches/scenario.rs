@@ -8,10 +8,10 @@
 //! fly the same takeoff and climb over the same ground contact and airborne phases.
 //! Both iterations build the model and the initial state (trim), and both record the
 //! flight the same way: the case's 10 Hz samples of its 37 variables through
-//! `simulate::Sampler` (recording is part of any simulation, a bare `recon simulate`
-//! writes its flight too), so the difference is the executor and the pilot; the
-//! scenario run also writes its summary (the ranges of the recorded variables) and its
-//! event and process log. The bench checks that the replay records the scenario run's
+//! `simulate::Sampler`, and both summarise it (the ranges of the recorded variables,
+//! `Flight::variable_ranges`): recording and its summary are part of any simulation,
+//! a bare `recon simulate` writes them too. So the difference is the executor and the
+//! pilot (with its event and process log). The bench checks that the replay records the scenario run's
 //! flight sample for sample.
 //!
 //! Run: `cargo bench --bench scenario`; besides criterion's two timings it prints
@@ -33,7 +33,7 @@ use recon::aircraft::MAX_ENGINES;
 use recon::dynamics::Simulation;
 use recon::dynamics::model::{CONTROL_OUTPUTS, Controls};
 use recon::scenario::Case;
-use recon::simulate::{self, Flight, Sampler};
+use recon::simulate::{self, Flight, Sampler, VarRange};
 use recon::vars::{Var, VarSet};
 use std::path::Path;
 use std::time::Instant;
@@ -70,8 +70,9 @@ fn captured_controls(case: &Case, u0: &Controls) -> Vec<Controls> {
 
 /// The bare flight: model, initial state, then the captured controls step by step,
 /// recorded as `simulate::run` records (the first sample before the first step, one
-/// every output interval, and the last state if the flight ends between two).
-fn bare_flight(case: &Case, commands: &[Controls]) -> Flight {
+/// every output interval, and the last state if the flight ends between two), and
+/// the ranges of its recorded variables (as `simulate::run` summarises them).
+fn bare_flight(case: &Case, commands: &[Controls]) -> (Flight, Vec<VarRange>) {
     let model = simulate::model_of(case);
     let (x0, u0, _) = simulate::initial_state(case, &model).expect("initial state");
     let mut sim = Simulation::new(&model, x0, u0, case.dt_s);
@@ -83,7 +84,8 @@ fn bare_flight(case: &Case, commands: &[Controls]) -> Flight {
     for c in commands {
         if sim.step(c).is_err() {
             flight.push_sample(&sim.outputs());
-            return flight;
+            let ranges = flight.variable_ranges();
+            return (flight, ranges);
         }
         steps += 1;
         if sampler.due(steps) {
@@ -93,7 +95,8 @@ fn bare_flight(case: &Case, commands: &[Controls]) -> Flight {
     if steps > 0 && !sampler.due(steps) {
         flight.push_sample(&sim.outputs());
     }
-    flight
+    let ranges = flight.variable_ranges();
+    (flight, ranges)
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -111,7 +114,8 @@ fn bench(c: &mut Criterion) {
     let commands = captured_controls(&case, &u0);
     assert_eq!(commands.len() as u64, summary.steps, "one command per step");
     // the replay flies and records the scenario's flight
-    let bare = bare_flight(&case, &commands);
+    let (bare, bare_ranges) = bare_flight(&case, &commands);
+    assert_eq!(bare_ranges, summary.variables, "the same summary");
     assert_eq!(bare.rows.len(), flight.rows.len(), "as many samples");
     let differing = bare
         .rows

@@ -63,6 +63,46 @@ impl Flight {
         }
         Ok(())
     }
+
+    /// The range and last value of each recorded variable, in display units: one pass
+    /// over the samples in SI, the extremes converted at the end (a unit's conversion
+    /// (x − offset) / scale keeps the order of values, rounded as it is, and reverses
+    /// it were its scale negative: the same numbers as converting every sample).
+    pub fn variable_ranges(&self) -> Vec<VarRange> {
+        let flight = self;
+        let n = flight.vars.len();
+        let mut min_si = vec![f64::INFINITY; n];
+        let mut max_si = vec![f64::NEG_INFINITY; n];
+        for row in &flight.rows {
+            for ((lo, hi), &x) in min_si.iter_mut().zip(&mut max_si).zip(row) {
+                // (as f64::min and f64::max do: a NaN sample is passed over)
+                if x < *lo {
+                    *lo = x;
+                }
+                if x > *hi {
+                    *hi = x;
+                }
+            }
+        }
+        let last_row = flight.rows.last();
+        flight
+            .vars
+            .iter()
+            .enumerate()
+            .map(|(j, v)| {
+                let unit = v.unit();
+                let (a, b) = (unit.from_si(min_si[j]), unit.from_si(max_si[j]));
+                let (min, max) = if unit.scale >= 0.0 { (a, b) } else { (b, a) };
+                VarRange {
+                    name: v.name(),
+                    unit: v.spec().unit,
+                    min,
+                    max,
+                    last: last_row.map_or(f64::NAN, |r| unit.from_si(r[j])),
+                }
+            })
+            .collect()
+    }
 }
 
 /// Rounds to 10 significant digits for output (keeps CSVs readable and stable).
@@ -708,7 +748,7 @@ impl<'m, 's> FlightRun<'m, 's> {
         let simulated = self.sim.time_s;
         let status = self.executor.ending(simulated, self.diverged.as_ref());
         let flight = self.flight;
-        let variables = variable_ranges(&flight);
+        let variables = flight.variable_ranges();
         let summary = RunSummary {
             tool: format!("recon {}", env!("CARGO_PKG_VERSION")),
             case: case.name.clone(),
@@ -732,45 +772,6 @@ impl<'m, 's> FlightRun<'m, 's> {
         };
         (flight, summary, self.executor.log)
     }
-}
-
-/// The range and last value of each recorded variable, in display units: one pass
-/// over the samples in SI, the extremes converted at the end (a unit's conversion
-/// (x − offset) / scale keeps the order of values, rounded as it is, and reverses
-/// it were its scale negative: the same numbers as converting every sample).
-fn variable_ranges(flight: &Flight) -> Vec<VarRange> {
-    let n = flight.vars.len();
-    let mut min_si = vec![f64::INFINITY; n];
-    let mut max_si = vec![f64::NEG_INFINITY; n];
-    for row in &flight.rows {
-        for ((lo, hi), &x) in min_si.iter_mut().zip(&mut max_si).zip(row) {
-            // (as f64::min and f64::max do: a NaN sample is passed over)
-            if x < *lo {
-                *lo = x;
-            }
-            if x > *hi {
-                *hi = x;
-            }
-        }
-    }
-    let last_row = flight.rows.last();
-    flight
-        .vars
-        .iter()
-        .enumerate()
-        .map(|(j, v)| {
-            let unit = v.unit();
-            let (a, b) = (unit.from_si(min_si[j]), unit.from_si(max_si[j]));
-            let (min, max) = if unit.scale >= 0.0 { (a, b) } else { (b, a) };
-            VarRange {
-                name: v.name(),
-                unit: v.spec().unit,
-                min,
-                max,
-                last: last_row.map_or(f64::NAN, |r| unit.from_si(r[j])),
-            }
-        })
-        .collect()
 }
 
 /// Writes `flight.csv`, `events.csv`, `processes.csv` and `summary.json` into `dir`.
@@ -859,7 +860,7 @@ mod tests {
             })
             .collect();
         let flight = Flight { vars, rows };
-        let ranges = variable_ranges(&flight);
+        let ranges = flight.variable_ranges();
         for (j, (v, r)) in flight.vars.iter().zip(&ranges).enumerate() {
             let unit = v.unit();
             let col = flight.rows.iter().map(|row| unit.from_si(row[j]));

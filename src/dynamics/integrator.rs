@@ -482,7 +482,7 @@ impl<'m> Simulation<'m> {
     }
 
     /// [`Simulation::observe_and_keep`] of the variables in `needed` (the others are
-    /// left exact or NaN, see [`Model::derivatives`]), written into `o`. If none of
+    /// left exact, NaN or as they were, see [`Model::derivatives`]), written into `o`. If none of
     /// them needs the forces ([`FORCE_OUTPUTS`]) other than the gear loads, the
     /// observation evaluates nothing and keeps nothing
     /// ([`StateObserver::observe_state_into`]).

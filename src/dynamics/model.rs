@@ -137,6 +137,58 @@ pub const KINEMATIC_OUTPUTS: VarSet = VarSet::of(&[
 ])
 .union(CONTROL_OUTPUTS);
 
+/// The groups of [`KINEMATIC_OUTPUTS`] that are copies of the state, of the controls
+/// and of the mass properties (an observation writes a group only if it is asked for
+/// one of its variables).
+const POSITION_OUTPUTS: VarSet = VarSet::of(&[Var::North, Var::East, Var::AltMsl, Var::HeightAgl]);
+const VELOCITY_OUTPUTS: VarSet = VarSet::of(&[
+    Var::VelNorth,
+    Var::VelEast,
+    Var::VelDown,
+    Var::VerticalSpeed,
+    Var::U,
+    Var::V,
+    Var::W,
+    Var::P,
+    Var::Q,
+    Var::R,
+]);
+const SETTING_OUTPUTS: VarSet = VarSet::of(&[
+    Var::Trim,
+    Var::Power1,
+    Var::Power2,
+    Var::Running1,
+    Var::Running2,
+    Var::RainIntensity,
+    Var::RunwayMu,
+    Var::Mass,
+    Var::CgX,
+])
+.union(CONTROL_OUTPUTS);
+
+// (the groups and the variables computed one by one make up the kinematic outputs)
+const _: () = assert!(
+    KINEMATIC_OUTPUTS
+        .difference(
+            POSITION_OUTPUTS
+                .union(VELOCITY_OUTPUTS)
+                .union(SETTING_OUTPUTS)
+        )
+        .difference(VarSet::of(&[
+            Var::Time,
+            Var::RadioAlt,
+            Var::RunwayX,
+            Var::RunwayY,
+            Var::GroundSpeed,
+            Var::Track,
+            Var::Phi,
+            Var::Theta,
+            Var::Psi,
+            Var::Gamma,
+        ]))
+        .is_empty()
+);
+
 /// The output variables of the air data: the atmosphere, the wind and the motion
 /// relative to the air mass. With [`KINEMATIC_OUTPUTS`], latitude and longitude (which
 /// only [`Model::outputs`] computes) and [`FORCE_OUTPUTS`], the whole vocabulary; an
@@ -596,8 +648,8 @@ impl Model {
     }
 
     /// State derivative at time `t`; fills `out` when given (the vocabulary
-    /// variables of its set exactly, the others exactly or NaN; latitude and
-    /// longitude always NaN, see [`Model::outputs`]) and `parts` (force breakdown).
+    /// variables of its set exactly, the others exactly, NaN or as they were; latitude
+    /// and longitude always NaN, see [`Model::outputs`]) and `parts` (force breakdown).
     /// Allocates nothing.
     pub fn derivatives(
         &self,
@@ -1072,9 +1124,10 @@ impl Model {
 
     /// The variables of [`Model::derivatives`]'s `out` that the forces do not enter
     /// (all but [`FORCE_OUTPUTS`]), from the state part `sp` of an evaluation at state
-    /// `x` with controls `u`: those in `needed` exactly, the others exactly or NaN;
-    /// latitude and longitude NaN. The derived ones (atan2, asin, pow, square roots)
-    /// are computed only when asked for.
+    /// `x` with controls `u`: those in `needed` exactly, the others exactly, NaN or as
+    /// they were; latitude and longitude NaN. The derived ones (atan2, asin, pow, square
+    /// roots) are computed only when asked for, the copies of the state and the controls
+    /// written only by groups asked for.
     #[inline(always)]
     pub fn state_outputs(
         &self,
@@ -1111,7 +1164,8 @@ impl Model {
 
     /// The variables of [`Model::state_outputs`] (all but [`FORCE_OUTPUTS`]) of time
     /// `t`, state `x` and controls `u`, written into `o` (the variables of the forces
-    /// are left as they are): those in `needed` exactly, the others exactly or NaN. No
+    /// are left as they are): those in `needed` exactly, the others exactly, NaN or as
+    /// they were. No
     /// forces, and the air data only if asked for: what an observation of the state
     /// costs without an evaluation of the model.
     #[inline]
@@ -1313,50 +1367,58 @@ impl Model {
         };
         let set = |o: &mut Outputs, v: Var, value: f64| o[v as usize] = value;
         set(o, Var::Time, k.time_s);
-        set(o, Var::North, pos.x);
-        set(o, Var::East, pos.y);
-        set(o, Var::AltMsl, self.env.plane.altitude_msl_m(pos));
-        set(o, Var::HeightAgl, height_agl);
         set(o, Var::RadioAlt, radio_alt);
         set(o, Var::RunwayX, rx);
         set(o, Var::RunwayY, ry);
-        set(o, Var::VelNorth, vel_ned.x);
-        set(o, Var::VelEast, vel_ned.y);
-        set(o, Var::VelDown, vel_ned.z);
-        set(o, Var::VerticalSpeed, -vel_ned.z);
         set(o, Var::GroundSpeed, gs);
         set(o, Var::Track, track);
-        set(o, Var::U, vel_b.x);
-        set(o, Var::V, vel_b.y);
-        set(o, Var::W, vel_b.z);
         set(o, Var::Phi, phi);
         set(o, Var::Theta, theta);
         set(o, Var::Psi, psi);
         set(o, Var::Gamma, gamma);
-        set(o, Var::P, omega.x);
-        set(o, Var::Q, omega.y);
-        set(o, Var::R, omega.z);
-        set(o, Var::Elevator, u.elevator);
-        set(o, Var::Aileron, u.aileron);
-        set(o, Var::Rudder, u.rudder);
-        set(o, Var::Flap, u.flap);
-        set(o, Var::Gear, u.gear);
-        set(o, Var::Spoiler, u.spoiler);
-        set(o, Var::Airbrake, u.airbrake);
-        set(o, Var::BrakeLeft, u.brake_left);
-        set(o, Var::BrakeRight, u.brake_right);
-        set(o, Var::Steering, u.steering);
-        set(o, Var::Throttle1, u.throttle[0]);
-        set(o, Var::Throttle2, u.throttle[1]);
-        set(o, Var::Trim, 0.0);
-        set(o, Var::Power1, x[ix::SPOOL]);
-        set(o, Var::Power2, x[ix::SPOOL + 1]);
-        set(o, Var::Running1, f64::from(u8::from(u.engine_running[0])));
-        set(o, Var::Running2, f64::from(u8::from(u.engine_running[1])));
-        set(o, Var::RainIntensity, u.rain);
-        set(o, Var::RunwayMu, u.runway_mu.unwrap_or(ground.runway.mu));
-        set(o, Var::Mass, self.mass.mass_kg);
-        set(o, Var::CgX, self.mass.cg_m.x);
+        // the copies of the state and the controls in groups, each written only if a
+        // variable of it is asked for (the others of `KINEMATIC_OUTPUTS` as they were)
+        if wants(POSITION_OUTPUTS) {
+            set(o, Var::North, pos.x);
+            set(o, Var::East, pos.y);
+            set(o, Var::AltMsl, self.env.plane.altitude_msl_m(pos));
+            set(o, Var::HeightAgl, height_agl);
+        }
+        if wants(VELOCITY_OUTPUTS) {
+            set(o, Var::VelNorth, vel_ned.x);
+            set(o, Var::VelEast, vel_ned.y);
+            set(o, Var::VelDown, vel_ned.z);
+            set(o, Var::VerticalSpeed, -vel_ned.z);
+            set(o, Var::U, vel_b.x);
+            set(o, Var::V, vel_b.y);
+            set(o, Var::W, vel_b.z);
+            set(o, Var::P, omega.x);
+            set(o, Var::Q, omega.y);
+            set(o, Var::R, omega.z);
+        }
+        if wants(SETTING_OUTPUTS) {
+            set(o, Var::Elevator, u.elevator);
+            set(o, Var::Aileron, u.aileron);
+            set(o, Var::Rudder, u.rudder);
+            set(o, Var::Flap, u.flap);
+            set(o, Var::Gear, u.gear);
+            set(o, Var::Spoiler, u.spoiler);
+            set(o, Var::Airbrake, u.airbrake);
+            set(o, Var::BrakeLeft, u.brake_left);
+            set(o, Var::BrakeRight, u.brake_right);
+            set(o, Var::Steering, u.steering);
+            set(o, Var::Throttle1, u.throttle[0]);
+            set(o, Var::Throttle2, u.throttle[1]);
+            set(o, Var::Trim, 0.0);
+            set(o, Var::Power1, x[ix::SPOOL]);
+            set(o, Var::Power2, x[ix::SPOOL + 1]);
+            set(o, Var::Running1, f64::from(u8::from(u.engine_running[0])));
+            set(o, Var::Running2, f64::from(u8::from(u.engine_running[1])));
+            set(o, Var::RainIntensity, u.rain);
+            set(o, Var::RunwayMu, u.runway_mu.unwrap_or(ground.runway.mu));
+            set(o, Var::Mass, self.mass.mass_kg);
+            set(o, Var::CgX, self.mass.cg_m.x);
+        }
     }
 
     /// All vocabulary variables at a state.

@@ -439,3 +439,52 @@ fn reusing_the_observed_derivative_changes_no_bit_of_the_flight() {
     assert_eq!(a.state, b.state);
     assert_eq!(a.controls, b.controls);
 }
+
+/// An event on the time alone waits for its delay without being looked at (the
+/// executor puts it to sleep): it is recognised at the step the delay gives,
+/// t − since ≥ τ − dt/2 (seed 001 frame (5)), the very step of the same criterion
+/// joined to one that reads the flight (always true here), which is looked at every step.
+#[test]
+fn a_time_event_waiting_for_its_delay_is_recognised_at_its_step() {
+    let body = r#"
+[[events]]
+id = "E1"
+name = "one second"
+when = "time >= 1 s"
+
+[[events]]
+id = "E2"
+name = "then 2.5 s, on the time alone"
+if_event = "E1"
+when = "time > 0 s"
+delay_s = 2.5
+
+[[events]]
+id = "E3"
+name = "then 2.5 s, reading the airspeed too"
+if_event = "E1"
+when = "time > 0 s and ias >= 0 kt"
+delay_s = 2.5
+
+[[events]]
+id = "E4"
+name = "from 2 s, 1.25 s"
+when = "time >= 2 s"
+delay_s = 1.25
+"#;
+    let (_, summary, log) = simulate::run(&case(body).unwrap()).unwrap();
+    let time_of = |id: &str| {
+        log.events
+            .iter()
+            .find(|r| r.event == id)
+            .unwrap_or_else(|| panic!("{id} recognised: {summary:?}"))
+            .time_s
+    };
+    // E1 at 1.00 s; E2 holds from that very step (its precondition met by it), for
+    // 2.5 s less half a step: 3.50 s
+    assert!((time_of("E1") - 1.0).abs() < 1e-9);
+    assert!((time_of("E2") - 3.5).abs() < 1e-9, "{}", time_of("E2"));
+    assert_eq!(time_of("E2").to_bits(), time_of("E3").to_bits());
+    // from 2.00 s, 1.25 s less half a step: 3.25 s
+    assert!((time_of("E4") - 3.25).abs() < 1e-9, "{}", time_of("E4"));
+}

@@ -89,6 +89,16 @@ impl Criterion {
         self.any_of.iter().any(|all| all.iter().all(|e| e.holds(o)))
     }
 
+    /// Whether, once it holds, it holds at every later time whatever the flight: each
+    /// of its terms compares the time alone, by GT or GE (an event on it then waits
+    /// for its delay with nothing to look at).
+    pub fn holds_for_good_once_true(&self) -> bool {
+        self.any_of
+            .iter()
+            .flatten()
+            .all(|e| e.vars == [Var::Time] && matches!(e.relation, Relation::GT | Relation::GE))
+    }
+
     /// Every variable the criterion reads.
     pub fn variables(&self) -> impl Iterator<Item = Var> + '_ {
         self.any_of

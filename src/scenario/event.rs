@@ -102,6 +102,15 @@ impl EventRun {
     pub fn first_time(&self) -> Option<f64> {
         self.times.first().copied()
     }
+
+    /// Since when its criterion has held, while it is not recognised.
+    pub fn holding_since(&self) -> Option<f64> {
+        if self.state == EventState::NotRecognized {
+            self.true_since
+        } else {
+            None
+        }
+    }
 }
 
 /// Advances one event to time `t_s` given the variables `o`; `precondition_met`

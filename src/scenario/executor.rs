@@ -212,6 +212,14 @@ pub struct Executor<'s> {
     /// precondition met), and whether an event has changed state since they were listed.
     looked_for_reads: VarSet,
     events_changed: bool,
+    /// Per event: whether its criterion, once true, holds for good
+    /// ([`Criterion::holds_for_good_once_true`]); and until when it sleeps (−∞: awake),
+    /// out of the events' lists: one whose criterion holds for good waits for its delay
+    /// with nothing to look at, and is looked at again a step before its recognition.
+    holds_for_good: Vec<bool>,
+    asleep_until_s: Vec<f64>,
+    /// The earliest of `asleep_until_s` (∞: none asleep).
+    next_wake_s: f64,
 }
 
 impl<'s> Executor<'s> {
@@ -267,6 +275,13 @@ impl<'s> Executor<'s> {
             event_reads,
             looked_for_reads: VarSet::EMPTY,
             events_changed: true,
+            holds_for_good: scenario
+                .events
+                .iter()
+                .map(|e| e.criterion.holds_for_good_once_true())
+                .collect(),
+            asleep_until_s: vec![f64::NEG_INFINITY; scenario.events.len()],
+            next_wake_s: f64::INFINITY,
             observer_procs: of_kind(|k| matches!(k, Kind::Observer(_))),
             task_procs: of_kind(|k| matches!(k, Kind::Task(_))),
             state_freeze_procs: of_kind(|k| matches!(k, Kind::Freeze(FreezeTarget::State(_)))),
@@ -356,7 +371,11 @@ impl<'s> Executor<'s> {
             other_procs: self.other_procs.clone(),
             event_reads: self.event_reads.clone(),
             looked_for_reads: self.looked_for_reads,
-            events_changed: self.events_changed,
+            // (the new scenario's delays: every event awake, and listed anew)
+            events_changed: true,
+            holds_for_good: self.holds_for_good.clone(),
+            asleep_until_s: vec![f64::NEG_INFINITY; self.asleep_until_s.len()],
+            next_wake_s: f64::INFINITY,
         }
     }
 
@@ -429,6 +448,9 @@ impl<'s> Executor<'s> {
     ) {
         // 0. what the step reads, asked for at once: one observation of the state for
         // the events looked for and the observers due together (each then reads its own)
+        if t >= self.next_wake_s {
+            self.wake_events(t);
+        }
         if self.events_changed {
             self.relist_events();
         }
@@ -563,6 +585,38 @@ impl<'s> Executor<'s> {
         self.events_changed = false;
         self.looked_for_reads = self.events_reads();
         self.list_working_events();
+    }
+
+    /// Event `i`, whose criterion holds for good since `since_s`, sleeps at `t` until a
+    /// step before its delay has passed (nothing changes for it meanwhile), if that is
+    /// later.
+    #[cold]
+    #[inline(never)]
+    fn put_to_sleep(&mut self, i: usize, since_s: f64, t: f64) {
+        let dt = 2.0 * self.half_step_s;
+        // recognised at the first step with t - since >= delay - half a step
+        let wake_s = since_s + (self.scenario.events[i].delay_s - self.half_step_s) - dt;
+        if wake_s > t {
+            self.asleep_until_s[i] = wake_s;
+            self.next_wake_s = self.next_wake_s.min(wake_s);
+            self.events_changed = true;
+        }
+    }
+
+    /// The sleeping events due by `t` wake (and are listed anew).
+    #[cold]
+    #[inline(never)]
+    fn wake_events(&mut self, t: f64) {
+        let mut next = f64::INFINITY;
+        for until in &mut self.asleep_until_s {
+            if *until <= t {
+                *until = f64::NEG_INFINITY;
+            } else if until.is_finite() {
+                next = next.min(*until);
+            }
+        }
+        self.next_wake_s = next;
+        self.events_changed = true;
     }
 
     /// Task control `i` of `active_task_controls` at its update at `t`: its value from
@@ -739,6 +793,11 @@ impl<'s> Executor<'s> {
         let o = obs.values();
         let just = event::update(e, &mut self.events[i], t, o, pre, self.half_step_s);
         self.events_changed |= self.events[i].state != st;
+        if self.holds_for_good[i]
+            && let Some(since) = self.events[i].holding_since()
+        {
+            self.put_to_sleep(i, since, t);
+        }
         if just {
             self.log_recognition(i, t, obs);
         }
@@ -776,7 +835,8 @@ impl<'s> Executor<'s> {
             let pre = sc.events[i]
                 .if_event
                 .is_none_or(|j| self.events[j].happened());
-            if st != EventState::Recognized && (st != EventState::NotRecognized || pre) {
+            let asleep = self.asleep_until_s[i] > f64::NEG_INFINITY;
+            if st != EventState::Recognized && (st != EventState::NotRecognized || pre) && !asleep {
                 self.working_events.push(i);
             }
         }
@@ -995,6 +1055,7 @@ impl<'s> Executor<'s> {
         let mut reads = VarSet::EMPTY;
         for &i in &self.live_events {
             if self.events[i].state == EventState::NotRecognized
+                && self.asleep_until_s[i] == f64::NEG_INFINITY
                 && sc.events[i]
                     .if_event
                     .is_none_or(|j| self.events[j].happened())

@@ -274,6 +274,13 @@ impl ResolvedSchedule {
     /// left as they are): [`ResolvedSchedule::command`] in place.
     #[inline]
     pub fn set_controls(&self, t: f64, c: &mut Controls) {
+        // (most scenarios schedule nothing: then no call)
+        if !self.segments.is_empty() {
+            self.set_scheduled(t, c);
+        }
+    }
+
+    fn set_scheduled(&self, t: f64, c: &mut Controls) {
         for (s, v0, base) in &self.segments {
             if s.start_s <= t {
                 s.control.set(c, value_at(s, *v0, *base, t));

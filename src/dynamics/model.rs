@@ -1078,8 +1078,7 @@ impl Model {
                     continue;
                 }
                 let r = self.gear_body[k];
-                let contact = pos + r_nb * r;
-                let contact_vel = vel_ned + r_nb * omega.cross(&r);
+                let (contact, contact_vel) = self.strut_contact(k, &pos, &vel_ned, r_nb, &omega);
                 let sf = ground::strut_force(
                     strut,
                     ground,
@@ -1108,18 +1107,54 @@ impl Model {
     /// propulsion or accelerations): the nose, left and right struts' normal loads, N,
     /// the same numbers [`Model::derivatives_with`] finds at this point.
     pub fn gear_loads(&self, t: f64, x: &StateVec, u: &Controls) -> [f64; 3] {
-        let mut dx = StateVec::zeros();
+        // what `gear_reactions` finds of the normal loads, without the tyres' friction
         let k = Kinematics::of(t, x);
-        let r_bn = k.r_nb.transpose();
-        let pose = GearPose {
-            pos: &k.pos,
-            vel_b: &k.vel_b,
-            omega: &k.omega,
-            r_nb: &k.r_nb,
-            r_bn: &r_bn,
-            height_agl: self.env.ground.height_m(&k.pos),
-        };
-        self.gear_reactions(&pose, x, u, &mut dx).2
+        let ground = &self.env.ground;
+        let mut loads = [0.0; 3];
+        if ground.height_m(&k.pos) >= GEAR_REACH_M {
+            return loads;
+        }
+        let gear_down = u.gear > GEAR_DOWN_LOCKED;
+        for (i, strut) in self
+            .aircraft
+            .gear
+            .iter()
+            .enumerate()
+            .take(MAX_STRUTS.min(3))
+        {
+            if strut.retractable && !gear_down {
+                continue;
+            }
+            let (contact, contact_vel) =
+                self.strut_contact(i, &k.pos, &k.vel_ned, &k.r_nb, &k.omega);
+            let normal = ground::strut_normal(
+                strut,
+                -ground.height_m(&contact),
+                -contact_vel.dot(&ground.up),
+                x[ix::STROKE + i],
+            )
+            .normal_n;
+            if normal > 0.0 {
+                loads[i] = normal;
+            }
+        }
+        loads
+    }
+
+    /// Where strut `k`'s contact point is (NED) and how fast it moves, for an airframe
+    /// at `pos` moving at `vel_ned` and turning at `omega` (body axes), `r_nb` its
+    /// attitude.
+    #[inline(always)]
+    fn strut_contact(
+        &self,
+        k: usize,
+        pos: &Vector3<f64>,
+        vel_ned: &Vector3<f64>,
+        r_nb: &Matrix3<f64>,
+        omega: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let r = self.gear_body[k];
+        (pos + r_nb * r, vel_ned + r_nb * omega.cross(&r))
     }
 
     /// The variables of [`Model::derivatives`]'s `out` that the forces do not enter

@@ -85,6 +85,20 @@ struct ActiveObserver<'s> {
     error: f64,
 }
 
+/// A control of an active REL or ABS procedure `k`: its target (within the control's
+/// limits) and the most it moves in a step (copies of the scenario's values, made with
+/// the lists), and whether it is the procedure's last and the procedure closes when its
+/// controls reach their targets (it has no target event).
+#[derive(Debug, Clone, Copy)]
+struct ProcedureMove {
+    k: usize,
+    control: ControlId,
+    target: f64,
+    step: f64,
+    last: bool,
+    closes_at_target: bool,
+}
+
 /// A control of an active task process, as the executor walks it: process `k`, its
 /// control `ci`, and copies of the task's next update time and value of it (kept
 /// with each update), which the control holds between updates.
@@ -164,12 +178,12 @@ pub struct Executor<'s> {
     /// `active_others`, `active_observers`, `active_tasks`) were made.
     lists_stale: bool,
     /// The processes of `other_procs` with something to do in their present state
-    /// (active, or closed and resetting a condition: W, R, Y), ascending.
+    /// (active, or closed and resetting a condition: W, R, Y), ascending, but the REL
+    /// and ABS procedures (`procedure_moves`).
     active_others: Vec<usize>,
-    /// For each active REL or ABS procedure's controls in the order of
-    /// `active_others`: the target (within the control's limits) and the most it
-    /// moves in a step (copies of the scenario's values, made with the lists).
-    procedure_moves: Vec<(f64, f64)>,
+    /// The controls of the active REL and ABS procedures (not in `active_others`),
+    /// ascending by process.
+    procedure_moves: Vec<ProcedureMove>,
     /// The elementary observers of the active observer processes, and the controls
     /// of the active task processes, in the order of work.
     active_observers: Vec<ActiveObserver<'s>>,
@@ -485,6 +499,9 @@ impl<'s> Executor<'s> {
             // (without W processes every command's gates are the initial ones)
             cmd.wind_gates = previous.wind_gates;
         }
+        if !self.procedure_moves.is_empty() {
+            self.move_procedures(t, cmd, previous);
+        }
         let yaw_damper = if self.active_others.is_empty() {
             0.0
         } else {
@@ -641,9 +658,30 @@ impl<'s> Executor<'s> {
         v
     }
 
+    /// Step 4 of [`Executor::command`] for the active REL and ABS procedures: each of
+    /// their controls moves toward its target at its rate; a procedure without a target
+    /// event closes when all of its controls stand at theirs.
+    #[inline(never)]
+    fn move_procedures(&mut self, t: f64, cmd: &mut Controls, previous: &Controls) {
+        let mut reached = true;
+        for m in 0..self.procedure_moves.len() {
+            let pm = self.procedure_moves[m];
+            let current = pm.control.get(previous);
+            let v = current + (pm.target - current).clamp(-pm.step, pm.step);
+            reached &= (v - pm.target).abs() <= 1e-12;
+            pm.control.set(cmd, v);
+            if pm.last {
+                if reached && pm.closes_at_target {
+                    self.transition(pm.k, t, ProcessState::Closed, "objective reached");
+                }
+                reached = true;
+            }
+        }
+    }
+
     /// Step 4 of [`Executor::command`] for the processes of `active_others` (W, R, Y,
-    /// procedures, control histories and freezes, the yaw damper): their part of the
-    /// command. Returns the yaw damper's rudder.
+    /// THR procedures, control histories and freezes, the yaw damper): their part of
+    /// the command. Returns the yaw damper's rudder.
     #[inline(never)]
     fn drive_others(
         &mut self,
@@ -658,8 +696,6 @@ impl<'s> Executor<'s> {
         let dt = 2.0 * self.half_step_s;
         let limits = &model.aircraft.controls;
         let mut yaw_damper = 0.0;
-        // the next entry of `procedure_moves`
-        let mut moves = 0;
         for i in 0..self.active_others.len() {
             let k = self.active_others[i];
             let p = &sc.processes[k];
@@ -696,42 +732,29 @@ impl<'s> Executor<'s> {
                 (
                     Kind::Procedure {
                         controls,
-                        mode,
+                        mode: Mode::Thr,
                         goal,
                         rates_per_s,
                     },
                     ProcessState::Active,
                 ) => {
-                    let mut reached = true;
+                    // (never reached: it holds the airspeed until its target event)
                     for (j, c) in controls.iter().enumerate() {
                         let current = c.get(previous);
-                        let value = match mode {
-                            Mode::Abs | Mode::Rel => {
-                                let (target, step) = self.procedure_moves[moves];
-                                moves += 1;
-                                let v = current + (target - current).clamp(-step, step);
-                                reached &= (v - target).abs() <= 1e-12;
-                                v
-                            }
-                            Mode::Thr => {
-                                reached = false;
-                                let ias = obs.values_of(VarSet::of(&[Var::Ias]))[Var::Ias as usize];
-                                let err = goal - ias;
-                                let deadband = 0.5;
-                                let dir = if err > deadband {
-                                    1.0
-                                } else if err < -deadband {
-                                    -1.0
-                                } else {
-                                    0.0
-                                };
-                                c.limit(limits).clamp(current + dir * rates_per_s[j] * dt)
-                            }
+                        let ias = obs.values_of(VarSet::of(&[Var::Ias]))[Var::Ias as usize];
+                        let err = goal - ias;
+                        let deadband = 0.5;
+                        let dir = if err > deadband {
+                            1.0
+                        } else if err < -deadband {
+                            -1.0
+                        } else {
+                            0.0
                         };
-                        c.set(cmd, value);
-                    }
-                    if reached && p.to.is_none() {
-                        self.transition(k, t, ProcessState::Closed, "objective reached");
+                        c.set(
+                            cmd,
+                            c.limit(limits).clamp(current + dir * rates_per_s[j] * dt),
+                        );
                     }
                 }
                 (
@@ -763,7 +786,6 @@ impl<'s> Executor<'s> {
                 _ => {}
             }
         }
-        debug_assert_eq!(moves, self.procedure_moves.len());
         yaw_damper
     }
 
@@ -959,7 +981,14 @@ impl<'s> Executor<'s> {
                 ),
                 ProcessState::NotOpen | ProcessState::Frozen => false,
             };
-            if acts {
+            let moves = matches!(
+                sc.processes[k].kind,
+                Kind::Procedure {
+                    mode: Mode::Abs | Mode::Rel,
+                    ..
+                }
+            );
+            if acts && !moves {
                 self.active_others.push(k);
             }
             if let (
@@ -979,9 +1008,14 @@ impl<'s> Executor<'s> {
                     } else {
                         *goal
                     };
-                    let target = c.limit(limits).clamp(target);
-                    let step = rates_per_s[j] * (2.0 * self.half_step_s);
-                    self.procedure_moves.push((target, step));
+                    self.procedure_moves.push(ProcedureMove {
+                        k,
+                        control: *c,
+                        target: c.limit(limits).clamp(target),
+                        step: rates_per_s[j] * (2.0 * self.half_step_s),
+                        last: j + 1 == controls.len(),
+                        closes_at_target: sc.processes[k].to.is_none(),
+                    });
                 }
             }
         }

@@ -1140,14 +1140,20 @@ impl<'s> Executor<'s> {
     /// all of them asked for at once); the earliest next observation is kept.
     #[inline(never)]
     fn observe(&mut self, t: f64, obs: &mut impl Observation) {
-        if !std::mem::take(&mut self.due_listed) {
+        // (listed by the step, which has asked for their variables)
+        let asked = std::mem::take(&mut self.due_listed);
+        if !asked {
             self.list_due_observers(t + self.half_step_s);
             self.due_listed = false;
         }
         // the earliest next observation: of those waiting here, of those due once observed
         let mut next_s = self.waiting_next_s;
         if !self.due_observers.is_empty() {
-            let o = obs.values_of(self.due_reads);
+            let o = if asked {
+                obs.values()
+            } else {
+                obs.values_of(self.due_reads)
+            };
             for d in 0..self.due_observers.len() {
                 let i = self.due_observers[d];
                 let ActiveObserver { k, j, observer, .. } = self.active_observers[i];

@@ -81,6 +81,8 @@ struct ActiveObserver<'s> {
     k: usize,
     j: usize,
     observer: &'s ElementaryObserver,
+    /// Its variable, as a set.
+    reads: VarSet,
     next_s: f64,
     error: f64,
 }
@@ -1029,6 +1031,7 @@ impl<'s> Executor<'s> {
                         k,
                         j,
                         observer: eo,
+                        reads: VarSet::of(&[eo.variable]),
                         next_s: run.next_observation_s(),
                         error: run.error,
                     });
@@ -1127,7 +1130,7 @@ impl<'s> Executor<'s> {
             if waits {
                 next_s = earliest(next_s, a.next_s);
             } else {
-                due.insert(a.observer.variable);
+                due = due.union(a.reads);
                 self.due_observers.push(i);
             }
         }
@@ -1333,11 +1336,14 @@ impl<'s> Executor<'s> {
 
 /// The earlier of two observation times; a NaN time counts as due at once (an
 /// observer waits only while `t < next` holds, which NaN never does).
+#[inline]
 fn earliest(a: f64, b: f64) -> f64 {
-    if b.is_nan() {
+    if b >= a {
+        a
+    } else if b.is_nan() {
         f64::NEG_INFINITY
     } else {
-        a.min(b)
+        b
     }
 }
 

@@ -166,6 +166,11 @@ const SETTING_OUTPUTS: VarSet = VarSet::of(&[
 ])
 .union(CONTROL_OUTPUTS);
 
+/// The groups of [`AIR_OUTPUTS`] that are copies of the wind and of the air's state.
+const WIND_OUTPUTS: VarSet = VarSet::of(&[Var::WindNorth, Var::WindEast, Var::WindDown]);
+const AIR_STATE_OUTPUTS: VarSet =
+    VarSet::of(&[Var::Density, Var::StaticPressure, Var::Temperature]);
+
 // (the groups and the variables computed one by one make up the kinematic outputs)
 const _: () = assert!(
     KINEMATIC_OUTPUTS
@@ -1257,7 +1262,11 @@ impl Model {
                 nan
             },
         };
-        let height_agl = self.env.ground.height_m(&kinematics.pos);
+        let height_agl = if needed.contains(Var::EnergyHeight) {
+            self.env.ground.height_m(&kinematics.pos)
+        } else {
+            f64::NAN
+        };
         self.write_air_outputs(&air_data, &angles, r_nb, height_agl, o, needed);
     }
 
@@ -1320,19 +1329,27 @@ impl Model {
         set(o, Var::Beta, angles.beta);
         set(o, Var::Qbar, angles.qbar);
         set(o, Var::GammaAir, gamma_air);
-        set(o, Var::WindNorth, wind.velocity_ned.x);
-        set(o, Var::WindEast, wind.velocity_ned.y);
-        set(o, Var::WindDown, wind.velocity_ned.z);
         set(o, Var::WindSpeed, wind_h);
         set(o, Var::WindFrom, wind_from);
-        set(o, Var::Density, air.density_kg_m3);
-        set(o, Var::StaticPressure, air.pressure_pa);
-        set(o, Var::Temperature, air.temperature_k);
-        set(
-            o,
-            Var::EnergyHeight,
-            height_agl + tas * tas / (2.0 * G0_M_S2),
-        );
+        // the copies of the wind and of the air's state, and the energy height, only if
+        // asked for (the others of `AIR_OUTPUTS` as they were)
+        if wants(WIND_OUTPUTS) {
+            set(o, Var::WindNorth, wind.velocity_ned.x);
+            set(o, Var::WindEast, wind.velocity_ned.y);
+            set(o, Var::WindDown, wind.velocity_ned.z);
+        }
+        if wants(AIR_STATE_OUTPUTS) {
+            set(o, Var::Density, air.density_kg_m3);
+            set(o, Var::StaticPressure, air.pressure_pa);
+            set(o, Var::Temperature, air.temperature_k);
+        }
+        if needed.contains(Var::EnergyHeight) {
+            set(
+                o,
+                Var::EnergyHeight,
+                height_agl + tas * tas / (2.0 * G0_M_S2),
+            );
+        }
     }
 
     /// Writes the [`KINEMATIC_OUTPUTS`] (see [`Model::state_outputs`]), the bank `phi`

@@ -226,16 +226,27 @@ impl Task {
         half_step_s: f64,
     ) -> f64 {
         if self.is_due(run, k, t_s, half_step_s) {
-            let (lo, hi) = self.limits[k];
-            if run.bumpless[k] {
-                run.integral[k] = run.values[k] - offset;
-                run.bumpless[k] = false;
-            }
-            run.integral[k] = (run.integral[k] + self.update_s[k] * rate).clamp(lo, hi);
-            run.values[k] = (run.integral[k] + offset).clamp(lo, hi);
-            run.next_update_s[k] = t_s + self.update_s[k];
+            self.update_due(run, k, t_s, rate, offset)
+        } else {
+            run.values[k]
         }
-        run.values[k]
+    }
+
+    /// [`Task::update`] of control `k`, due at `t_s`.
+    #[inline]
+    pub fn update_due(&self, run: &mut TaskRun, k: usize, t_s: f64, rate: f64, offset: f64) -> f64 {
+        let (lo, hi) = self.limits[k];
+        let dt = self.update_s[k];
+        if run.bumpless[k] {
+            run.integral[k] = run.values[k] - offset;
+            run.bumpless[k] = false;
+        }
+        let integral = (run.integral[k] + dt * rate).clamp(lo, hi);
+        let value = (integral + offset).clamp(lo, hi);
+        run.integral[k] = integral;
+        run.values[k] = value;
+        run.next_update_s[k] = t_s + dt;
+        value
     }
 }
 

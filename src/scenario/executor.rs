@@ -652,11 +652,13 @@ impl<'s> Executor<'s> {
                 Action::Proportional => offset += u,
             }
         }
-        // the task's limits lie inside the aircraft's
+        // (due: the caller has checked; the task's limits lie inside the aircraft's)
         let run = &mut self.procs[k].task;
-        let v = tc.task.update(run, ci, t, rate, offset, self.half_step_s);
-        self.active_task_controls[i].next_update_s = run.next_update_s[ci];
-        self.active_task_controls[i].value = v;
+        let v = tc.task.update_due(run, ci, t, rate, offset);
+        let next_update_s = run.next_update_s[ci];
+        let tc = &mut self.active_task_controls[i];
+        tc.next_update_s = next_update_s;
+        tc.value = v;
         v
     }
 

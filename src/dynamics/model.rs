@@ -102,40 +102,19 @@ pub const CONTROL_OUTPUTS: VarSet = VarSet::of(&[
 /// inputs of the conditions (no atmosphere, wind or forces).
 pub const KINEMATIC_OUTPUTS: VarSet = VarSet::of(&[
     Var::Time,
-    Var::North,
-    Var::East,
-    Var::AltMsl,
-    Var::HeightAgl,
     Var::RadioAlt,
     Var::RunwayX,
     Var::RunwayY,
-    Var::VelNorth,
-    Var::VelEast,
-    Var::VelDown,
-    Var::VerticalSpeed,
     Var::GroundSpeed,
     Var::Track,
-    Var::U,
-    Var::V,
-    Var::W,
     Var::Phi,
     Var::Theta,
     Var::Psi,
     Var::Gamma,
-    Var::P,
-    Var::Q,
-    Var::R,
-    Var::Trim,
-    Var::Power1,
-    Var::Power2,
-    Var::Running1,
-    Var::Running2,
-    Var::RainIntensity,
-    Var::RunwayMu,
-    Var::Mass,
-    Var::CgX,
 ])
-.union(CONTROL_OUTPUTS);
+.union(POSITION_OUTPUTS)
+.union(VELOCITY_OUTPUTS)
+.union(SETTING_OUTPUTS);
 
 /// The groups of [`KINEMATIC_OUTPUTS`] that are copies of the state, of the controls
 /// and of the mass properties (an observation writes a group only if it is asked for
@@ -170,29 +149,6 @@ const SETTING_OUTPUTS: VarSet = VarSet::of(&[
 const WIND_OUTPUTS: VarSet = VarSet::of(&[Var::WindNorth, Var::WindEast, Var::WindDown]);
 const AIR_STATE_OUTPUTS: VarSet =
     VarSet::of(&[Var::Density, Var::StaticPressure, Var::Temperature]);
-
-// (the groups and the variables computed one by one make up the kinematic outputs)
-const _: () = assert!(
-    KINEMATIC_OUTPUTS
-        .difference(
-            POSITION_OUTPUTS
-                .union(VELOCITY_OUTPUTS)
-                .union(SETTING_OUTPUTS)
-        )
-        .difference(VarSet::of(&[
-            Var::Time,
-            Var::RadioAlt,
-            Var::RunwayX,
-            Var::RunwayY,
-            Var::GroundSpeed,
-            Var::Track,
-            Var::Phi,
-            Var::Theta,
-            Var::Psi,
-            Var::Gamma,
-        ]))
-        .is_empty()
-);
 
 /// The output variables of the air data: the atmosphere, the wind and the motion
 /// relative to the air mass. With [`KINEMATIC_OUTPUTS`], latitude and longitude (which

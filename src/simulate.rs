@@ -490,7 +490,8 @@ pub struct FlightRun<'m, 's> {
     flight: Flight,
     /// Samples recorded before a checkpoint that it does not hold.
     samples_missing: usize,
-    /// The command issued last and the one being made, in turn (written in place).
+    /// The command issued last and the one being made, in turn (written in place: the
+    /// one being made starts from the one made two steps before, see `advance`).
     commands: [Controls; 2],
     last: usize,
     /// What `values` holds exactly: the recorded variables (and what `end` reads)
@@ -682,7 +683,18 @@ impl<'m, 's> FlightRun<'m, 's> {
                 (&second[0], &mut first[0])
             };
             self.last = 1 - self.last;
-            *command = self.u0;
+            if self.step < 2 {
+                // each of the two commands starts from the initial controls once
+                *command = self.u0;
+            } else {
+                // and then stands as it was made two steps before: what the schedule, the
+                // failures and the executor write, they write at every step from their first
+                // (the scheduled segments begun, the engines failed, the controls of the
+                // processes that have opened only grow), the rest stays the initial
+                // controls; the rudder, which the yaw damper adds to, starts again from its
+                // initial value
+                command.rudder = self.u0.rudder;
+            }
             self.schedule.set_controls(t, command);
             for (engine, at) in &self.failures {
                 if t >= *at {

@@ -27,14 +27,19 @@ variables = ["time", "elevator", "ias", "throttle_1"]
 "#;
 
 fn case(body: &str) -> Result<Case, String> {
+    case_with_head(HEAD, body)
+}
+
+/// A case of `head` (the aircraft, initial condition and output) and `body`.
+fn case_with_head(head: &str, body: &str) -> Result<Case, String> {
     let dir = std::env::temp_dir().join(format!(
         "recon-lang-{}-{:x}",
         std::process::id(),
-        fxhash(body)
+        fxhash(&format!("{head}{body}"))
     ));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("case.toml");
-    let text = format!("{HEAD}{body}").replace(
+    let text = format!("{head}{body}").replace(
         "AIRCRAFT",
         &repo()
             .join("cases/aircraft/commuter.toml")
@@ -487,4 +492,51 @@ delay_s = 1.25
     assert_eq!(time_of("E2").to_bits(), time_of("E3").to_bits());
     // from 2.00 s, 1.25 s less half a step: 3.25 s
     assert!((time_of("E4") - 3.25).abs() < 1e-9, "{}", time_of("E4"));
+}
+
+/// The yaw damper (a B process) adds k·(r − washed-out r) to the rudder the rest of the
+/// command leaves (here the trim's: nothing else moves the rudder), at every step anew:
+/// with the ailerons deflected the airplane yaws, and the rudder stays within
+/// k·max|r − r_lp| ≤ 2k·max|r| of its trim value, where an addition carried over from
+/// step to step would run it to its stop.
+#[test]
+fn the_yaw_damper_adds_to_the_rudder_at_every_step_anew() {
+    let body = format!(
+        r#"{EVENTS}
+[[processes]]
+kind = "procedure"
+id = "P1"
+name = "ailerons 5 deg"
+from = "E2"
+controls = ["aileron"]
+goal = "5 deg"
+rate = "fast"
+
+[[processes]]
+kind = "function"
+id = "B1"
+name = "yaw damper"
+from = "E1"
+function = "yaw_damper"
+gain = 1.0
+washout_s = 1.0
+"#
+    );
+    let head = HEAD.replace(
+        r#"variables = ["time", "elevator", "ias", "throttle_1"]"#,
+        r#"variables = ["time", "elevator", "ias", "throttle_1", "rudder", "r"]"#,
+    );
+    let case = case_with_head(&head, &body).unwrap();
+    let (flight, _, _) = simulate::run(&case).unwrap();
+    let rudder = flight.column(Var::Rudder).unwrap();
+    let r = flight.column(Var::R).unwrap();
+    let trim = rudder[0];
+    let max_r = r.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    let max_d = rudder.iter().fold(0.0_f64, |m, x| m.max((x - trim).abs()));
+    assert!(max_r > 0.5_f64.to_radians(), "the airplane yaws: {max_r}");
+    assert!(
+        max_d > 0.1_f64.to_radians(),
+        "the damper moves the rudder: {max_d}"
+    );
+    assert!(max_d <= 2.0 * max_r + 1e-9, "{max_d} > 2·{max_r}");
 }

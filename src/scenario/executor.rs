@@ -452,7 +452,10 @@ impl<'s> Executor<'s> {
     /// One step of scenario logic at time `t` (the state just reached): events,
     /// process life cycles, arbitration, and the command for the next step.
     /// `cmd` holds the scheduled command on entry and the command on return (written
-    /// in place: no copy of the controls); `previous` is the last command issued.
+    /// in place: no copy of the controls); `previous` is the last command issued. A
+    /// control it has set once it sets at every later step, so that the caller may
+    /// hand it the command it made two steps before, the schedule's controls set on it
+    /// (and the rudder, which it adds the yaw damper to, reset).
     pub fn command(
         &mut self,
         t: f64,

@@ -229,9 +229,10 @@ pub struct Executor<'s> {
     looked_for_reads: VarSet,
     events_changed: bool,
     /// Per event: whether its criterion, once true, holds for good
-    /// ([`Criterion::holds_for_good_once_true`]); and until when it sleeps (−∞: awake),
-    /// out of the events' lists: one whose criterion holds for good waits for its delay
-    /// with nothing to look at, and is looked at again a step before its recognition.
+    /// ([`super::criterion::Criterion::holds_for_good_once_true`]); and until when it
+    /// sleeps (−∞: awake), out of the events' lists: one whose criterion holds for good
+    /// waits for its delay with nothing to look at, and is looked at again a step
+    /// before its recognition.
     holds_for_good: Vec<bool>,
     asleep_until_s: Vec<f64>,
     /// The earliest of `asleep_until_s` (∞: none asleep).

@@ -120,6 +120,12 @@ impl ElementaryObserver {
         if run.waits(t_s, half_step_s) {
             return run.error;
         }
+        self.observe_due(run, t_s, x, goal)
+    }
+
+    /// [`ElementaryObserver::observe`] when the observation is due at `t_s`.
+    #[inline]
+    pub fn observe_due(&self, run: &mut ObserverRun, t_s: f64, x: f64, goal: f64) -> f64 {
         run.next_observation_s = t_s + self.step_s;
         let value = match self.rate_order {
             0 => Some(x),
@@ -177,76 +183,82 @@ pub struct Task {
     pub limits: Vec<(f64, f64)>,
 }
 
-/// The run-time state of a task: its own value of each control, the integrated
-/// part of it, and the next update time.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct TaskRun {
+/// The run-time state of one control of a task: the task's own value of it, the
+/// integrated part of that value, and its next update time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TaskControlRun {
     /// The value commanded (integrated part + proportional part, within the limits).
-    pub values: Vec<f64>,
+    pub value: f64,
     /// The integrated part ∫ Σ kᵢ εᵢ dt.
-    pub integral: Vec<f64>,
-    pub next_update_s: Vec<f64>,
-    pub synced: bool,
-    /// Per control: the next update sets the integrated part so that the value does not jump.
-    pub bumpless: Vec<bool>,
+    pub integral: f64,
+    pub next_update_s: f64,
+    /// The next update sets the integrated part so that the value does not jump.
+    pub bumpless: bool,
 }
 
-impl TaskRun {
-    /// Starts the task from the controls' present values.
-    pub fn start(values: Vec<f64>, t_s: f64) -> TaskRun {
-        TaskRun {
-            next_update_s: vec![t_s; values.len()],
-            integral: values.clone(),
-            bumpless: vec![true; values.len()],
-            values,
-            synced: true,
+impl TaskControlRun {
+    /// Starts the control from its present value at `t_s` (its first update is due).
+    pub fn start(value: f64, t_s: f64) -> TaskControlRun {
+        TaskControlRun {
+            value,
+            integral: value,
+            next_update_s: t_s,
+            bumpless: true,
         }
+    }
+
+    /// Whether its update is due at `t_s` (else [`Task::update`] ignores its rate and
+    /// offset).
+    #[inline]
+    pub fn is_due(&self, t_s: f64, half_step_s: f64) -> bool {
+        t_s + half_step_s >= self.next_update_s
+    }
+
+    /// The update, due at `t_s`, of a control limited to `limits` and updated every
+    /// `update_s`: adds Δ · `rate` to its integrated part and `offset` (the
+    /// proportional part) on top, within the limits. Returns its value.
+    #[inline]
+    pub fn update_due(
+        &mut self,
+        limits: (f64, f64),
+        update_s: f64,
+        t_s: f64,
+        rate: f64,
+        offset: f64,
+    ) -> f64 {
+        let (lo, hi) = limits;
+        if self.bumpless {
+            self.integral = self.value - offset;
+            self.bumpless = false;
+        }
+        let integral = (self.integral + update_s * rate).clamp(lo, hi);
+        let value = (integral + offset).clamp(lo, hi);
+        self.integral = integral;
+        self.value = value;
+        self.next_update_s = t_s + update_s;
+        value
     }
 }
 
 impl Task {
-    /// Whether the update of control `k` is due at `t_s` (else [`Task::update`]
-    /// ignores its rate and offset).
-    #[inline]
-    pub fn is_due(&self, run: &TaskRun, k: usize, t_s: f64, half_step_s: f64) -> bool {
-        t_s + half_step_s >= run.next_update_s[k]
-    }
-
-    /// When the update of control `k` is due: adds Δ · `rate` to its integrated part
-    /// and `offset` (the proportional part) on top, within the task's limits.
-    /// Returns its value.
+    /// The update of control `k` (run state `run`) at `t_s`: when due, adds Δ · `rate`
+    /// to its integrated part and `offset` (the proportional part) on top, within the
+    /// task's limits ([`TaskControlRun::update_due`]); else it holds. Returns its value.
     #[inline]
     pub fn update(
         &self,
-        run: &mut TaskRun,
+        run: &mut TaskControlRun,
         k: usize,
         t_s: f64,
         rate: f64,
         offset: f64,
         half_step_s: f64,
     ) -> f64 {
-        if self.is_due(run, k, t_s, half_step_s) {
-            self.update_due(run, k, t_s, rate, offset)
+        if run.is_due(t_s, half_step_s) {
+            run.update_due(self.limits[k], self.update_s[k], t_s, rate, offset)
         } else {
-            run.values[k]
+            run.value
         }
-    }
-
-    /// [`Task::update`] of control `k`, due at `t_s`.
-    #[inline]
-    pub fn update_due(&self, run: &mut TaskRun, k: usize, t_s: f64, rate: f64, offset: f64) -> f64 {
-        let (lo, hi) = self.limits[k];
-        let dt = self.update_s[k];
-        if run.bumpless[k] {
-            run.integral[k] = run.values[k] - offset;
-            run.bumpless[k] = false;
-        }
-        let integral = (run.integral[k] + dt * rate).clamp(lo, hi);
-        let value = (integral + offset).clamp(lo, hi);
-        run.integral[k] = integral;
-        run.values[k] = value;
-        run.next_update_s[k] = t_s + dt;
-        value
     }
 }
 
@@ -318,7 +330,7 @@ mod tests {
             update_s: vec![0.1],
             limits: vec![(-1.0, 1.0)],
         };
-        let mut run = TaskRun::start(vec![0.0], 0.0);
+        let mut run = TaskControlRun::start(0.0, 0.0);
         let mut last = 0.0;
         for k in 0..10 {
             last = task.update(&mut run, 0, k as f64 * 0.01, 1.0, 0.0, 0.005);
@@ -337,7 +349,7 @@ mod tests {
             update_s: vec![0.1],
             limits: vec![(0.0, 1.0)],
         };
-        let mut run = TaskRun::start(vec![0.3], 0.0);
+        let mut run = TaskControlRun::start(0.3, 0.0);
         // first update with an offset of 0.2: the value stays 0.3 (integral 0.1)
         assert!((task.update(&mut run, 0, 0.0, 0.0, 0.2, 0.005) - 0.3).abs() < 1e-12);
         // offset grows to 0.5: value 0.6
@@ -355,20 +367,20 @@ mod tests {
             update_s: vec![0.1],
             limits: vec![(0.07, 1.0)],
         };
-        let mut run = TaskRun::start(vec![0.5], 0.0);
+        let mut run = TaskControlRun::start(0.5, 0.0);
         let mut t = 0.0;
         for _ in 0..100 {
             task.update(&mut run, 0, t, -1.0, 0.0, 0.005);
             t += 0.1;
         }
-        assert!((run.values[0] - 0.07).abs() < 1e-12, "{}", run.values[0]);
-        assert!((run.integral[0] - 0.07).abs() < 1e-12);
+        assert!((run.value - 0.07).abs() < 1e-12, "{}", run.value);
+        assert!((run.integral - 0.07).abs() < 1e-12);
         // one update of +1/s lifts it at once by 0.1 (no wound-up debt to pay back)
         task.update(&mut run, 0, t, 1.0, 0.0, 0.005);
-        assert!((run.values[0] - 0.17).abs() < 1e-12, "{}", run.values[0]);
+        assert!((run.value - 0.17).abs() < 1e-12, "{}", run.value);
         // a proportional part beyond the limit is clipped, the integrated part is not moved
         task.update(&mut run, 0, t + 0.1, 0.0, -0.5, 0.005);
-        assert!((run.values[0] - 0.07).abs() < 1e-12);
-        assert!((run.integral[0] - 0.17).abs() < 1e-12);
+        assert!((run.value - 0.07).abs() < 1e-12);
+        assert!((run.integral - 0.17).abs() < 1e-12);
     }
 }

@@ -64,7 +64,11 @@ pub struct CriterionError {
 impl Elementary {
     #[inline]
     pub fn holds(&self, o: &Outputs) -> bool {
-        let x: f64 = self.vars.iter().map(|v| o[*v as usize]).sum();
+        let x: f64 = match self.vars.as_slice() {
+            // (the common case: one variable, no loop)
+            [v] => o[*v as usize],
+            vars => vars.iter().map(|v| o[*v as usize]).sum(),
+        };
         if x.is_nan() {
             return false;
         }
@@ -86,6 +90,12 @@ impl Criterion {
     /// Whether the criterion holds for these variable values.
     #[inline]
     pub fn holds(&self, o: &Outputs) -> bool {
+        if let [all] = self.any_of.as_slice()
+            && let [e] = all.as_slice()
+        {
+            // (the common case: one elementary criterion, no loops)
+            return e.holds(o);
+        }
         self.any_of.iter().any(|all| all.iter().all(|e| e.holds(o)))
     }
 

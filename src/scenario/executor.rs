@@ -11,7 +11,7 @@ use super::schedule::ControlId;
 use crate::dynamics::model::{Controls, Model, Outputs, StateVec, ix};
 use crate::dynamics::wind::{MAX_WIND_GATES, WindGate};
 use crate::dynamics::{Divergence, Simulation};
-use crate::pilot::{Action, ElementaryObserver, Goal, ObserverRun, Task, TaskRun};
+use crate::pilot::{Action, ElementaryObserver, Goal, ObserverRun, TaskControlRun};
 use crate::vars::{Var, VarSet};
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -73,13 +73,14 @@ pub struct RunLog {
 }
 
 /// An elementary observer of an active observer process, as the executor walks it:
-/// observer `j` of process `k`, and its next observation and error (copies of
+/// an observer of process `k`, its run state (entry `run` of
+/// [`Executor::observer_runs`]), and its next observation and error (copies of
 /// [`ObserverRun::next_observation_s`] and [`ObserverRun::error`], kept with each
 /// observation).
 #[derive(Debug, Clone, Copy)]
 struct ActiveObserver<'s> {
     k: usize,
-    j: usize,
+    run: usize,
     observer: &'s ElementaryObserver,
     /// Its variable, as a set.
     reads: VarSet,
@@ -101,15 +102,16 @@ struct ProcedureMove {
     closes_at_target: bool,
 }
 
-/// A control of an active task process, as the executor walks it: process `k`, its
-/// control `ci`, and copies of the task's next update time and value of it (kept
-/// with each update), which the control holds between updates.
+/// A control of an active task process, as the executor walks it: its run state
+/// (entry `run` of [`Executor::task_runs`]), the task's limits and update step of it
+/// (copies of the scenario's, made with the lists), and copies of its next update
+/// time and value (kept with each update), which the control holds between updates.
 #[derive(Debug, Clone, Copy)]
-struct ActiveTaskControl<'s> {
-    k: usize,
-    task: &'s Task,
-    ci: usize,
+struct ActiveTaskControl {
+    run: usize,
     control: ControlId,
+    limits: (f64, f64),
+    update_s: f64,
     next_update_s: f64,
     value: f64,
     /// Its terms in [`Executor::active_feeds`]: `feeds.0..feeds.1`.
@@ -132,10 +134,11 @@ struct ProcRun {
     state: Option<ProcessState>,
     open_at: Option<f64>,
     opened_s: f64,
-    /// Procedure: start values; freeze: held values; task: own values.
+    /// Procedure: start values; freeze: held values.
     values: Vec<f64>,
-    task: TaskRun,
-    observers: Vec<ObserverRun>,
+    /// Task: whether its controls' run states start from the controls' values when
+    /// it is next listed active (false after it opens or is frozen).
+    task_synced: bool,
     held_state: Option<StateVec>,
     washout_lp: f64,
 }
@@ -189,7 +192,13 @@ pub struct Executor<'s> {
     /// The elementary observers of the active observer processes, and the controls
     /// of the active task processes, in the order of work.
     active_observers: Vec<ActiveObserver<'s>>,
-    active_task_controls: Vec<ActiveTaskControl<'s>>,
+    active_task_controls: Vec<ActiveTaskControl>,
+    /// The run states of every elementary observer of every observer process, and of
+    /// every control of every task process, each process's together from its entry of
+    /// `run_base` (in its list's order).
+    observer_runs: Vec<ObserverRun>,
+    task_runs: Vec<TaskControlRun>,
+    run_base: Vec<usize>,
     /// The terms of the active observers in the updates of `active_task_controls`.
     active_feeds: Vec<FeedTerm>,
     /// The earliest next observation of the active observers (−∞: not known, look):
@@ -284,6 +293,30 @@ impl<'s> Executor<'s> {
                 _ => 0,
             })
             .sum();
+        let n_task_controls = scenario
+            .processes
+            .iter()
+            .map(|p| match &p.kind {
+                Kind::Task(task) => task.controls.len(),
+                _ => 0,
+            })
+            .sum();
+        let (mut n_observers, mut n_controls) = (0, 0);
+        let run_base = scenario
+            .processes
+            .iter()
+            .map(|p| match &p.kind {
+                Kind::Observer(list) => {
+                    n_observers += list.len();
+                    n_observers - list.len()
+                }
+                Kind::Task(task) => {
+                    n_controls += task.controls.len();
+                    n_controls - task.controls.len()
+                }
+                _ => 0,
+            })
+            .collect();
         Executor {
             has_wind: scenario
                 .processes
@@ -320,16 +353,10 @@ impl<'s> Executor<'s> {
                 scenario.processes.iter().map(|p| p.controls().len()).sum(),
             ),
             active_observers: Vec::with_capacity(n_elementary),
-            active_task_controls: Vec::with_capacity(
-                scenario
-                    .processes
-                    .iter()
-                    .map(|p| match &p.kind {
-                        Kind::Task(task) => task.controls.len(),
-                        _ => 0,
-                    })
-                    .sum(),
-            ),
+            active_task_controls: Vec::with_capacity(n_task_controls),
+            observer_runs: vec![ObserverRun::default(); n_elementary],
+            task_runs: vec![TaskControlRun::start(0.0, 0.0); n_task_controls],
+            run_base,
             active_feeds: Vec::with_capacity(
                 feeds
                     .iter()
@@ -372,6 +399,9 @@ impl<'s> Executor<'s> {
             // (lists of the old scenario's elements: room for as many)
             active_observers: Vec::with_capacity(self.active_observers.capacity()),
             active_task_controls: Vec::with_capacity(self.active_task_controls.capacity()),
+            observer_runs: self.observer_runs.clone(),
+            task_runs: self.task_runs.clone(),
+            run_base: self.run_base.clone(),
             active_feeds: self.active_feeds.clone(),
             next_observation_s: self.next_observation_s,
             pending_opens: self.pending_opens,
@@ -647,7 +677,6 @@ impl<'s> Executor<'s> {
     #[inline(never)]
     fn update_task_control(&mut self, i: usize, t: f64) -> f64 {
         let tc = self.active_task_controls[i];
-        let (k, ci) = (tc.k, tc.ci);
         let (mut rate, mut offset) = (0.0, 0.0);
         for f in &self.active_feeds[tc.feeds.0..tc.feeds.1] {
             let u = f.gain * self.active_observers[f.observer].error;
@@ -657,9 +686,9 @@ impl<'s> Executor<'s> {
             }
         }
         // (due: the caller has checked; the task's limits lie inside the aircraft's)
-        let run = &mut self.procs[k].task;
-        let v = tc.task.update_due(run, ci, t, rate, offset);
-        let next_update_s = run.next_update_s[ci];
+        let run = &mut self.task_runs[tc.run];
+        let v = run.update_due(tc.limits, tc.update_s, t, rate, offset);
+        let next_update_s = run.next_update_s;
         let tc = &mut self.active_task_controls[i];
         tc.next_update_s = next_update_s;
         tc.value = v;
@@ -811,8 +840,9 @@ impl<'s> Executor<'s> {
     ) -> (bool, bool) {
         let sc = self.scenario;
         let e = &sc.events[i];
-        let st = self.events[i].state;
         debug_assert_eq!(pre, e.if_event.is_none_or(|j| self.events[j].happened()));
+        let run = &mut self.events[i];
+        let st = run.state;
         if st == EventState::Recognized || (st == EventState::NotRecognized && !pre) {
             // recognised for good, or not looked for yet: nothing to do
             // (event::update would return at once)
@@ -820,18 +850,21 @@ impl<'s> Executor<'s> {
         }
         // (only an event looked for with its precondition met reads its variables: the
         // step has asked for them, see `Executor::step_reads`, or the caller has)
-        let o = obs.values();
-        let just = event::update(e, &mut self.events[i], t, o, pre, self.half_step_s);
-        self.events_changed |= self.events[i].state != st;
-        if self.holds_for_good[i]
-            && let Some(since) = self.events[i].holding_since()
-        {
+        let just = event::update(e, run, t, obs.values(), pre, self.half_step_s);
+        let now = run.state;
+        let sleeps_from = if self.holds_for_good[i] {
+            run.holding_since()
+        } else {
+            None
+        };
+        self.events_changed |= now != st;
+        if let Some(since) = sleeps_from {
             self.put_to_sleep(i, since, t);
         }
         if just {
             self.log_recognition(i, t, obs);
         }
-        (just, self.events[i].state == EventState::Recognized)
+        (just, now == EventState::Recognized)
     }
 
     /// Event `i` just recognised at `t`: its recognition logged with the memorised
@@ -934,7 +967,7 @@ impl<'s> Executor<'s> {
                         sc.processes[j].id, sc.processes[j].priority
                     );
                     self.transition(k, t, ProcessState::Frozen, &reason);
-                    self.procs[k].task.synced = false;
+                    self.procs[k].task_synced = false;
                 }
                 None if self.procs[k].state() == ProcessState::Frozen => {
                     self.transition(
@@ -1032,10 +1065,11 @@ impl<'s> Executor<'s> {
             if let (Kind::Observer(list), ProcessState::Active) =
                 (&sc.processes[k].kind, self.procs[k].state())
             {
-                for (j, (eo, run)) in list.iter().zip(&self.procs[k].observers).enumerate() {
+                let base = self.run_base[k];
+                for (r, (eo, run)) in list.iter().zip(&self.observer_runs[base..]).enumerate() {
                     self.active_observers.push(ActiveObserver {
                         k,
-                        j,
+                        run: base + r,
                         observer: eo,
                         reads: VarSet::of(&[eo.variable]),
                         next_s: run.next_observation_s(),
@@ -1052,11 +1086,13 @@ impl<'s> Executor<'s> {
             else {
                 continue;
             };
-            if !self.procs[k].task.synced {
-                let values = task.controls.iter().map(|c| c.get(previous)).collect();
-                self.procs[k].task = TaskRun::start(values, t);
+            let base = self.run_base[k];
+            if !self.procs[k].task_synced {
+                for (ci, c) in task.controls.iter().enumerate() {
+                    self.task_runs[base + ci] = TaskControlRun::start(c.get(previous), t);
+                }
+                self.procs[k].task_synced = true;
             }
-            let run = &self.procs[k].task;
             for (ci, c) in task.controls.iter().enumerate() {
                 let from = self.active_feeds.len();
                 for &(j, m) in &self.feeds[k][ci] {
@@ -1066,7 +1102,7 @@ impl<'s> Executor<'s> {
                         && let Some(first) = self.active_observers.iter().position(|a| a.k == j)
                     {
                         let a = &self.active_observers[first + m];
-                        debug_assert_eq!((a.k, a.j), (j, m));
+                        debug_assert_eq!((a.k, a.run), (j, self.run_base[j] + m));
                         self.active_feeds.push(FeedTerm {
                             observer: first + m,
                             gain: a.observer.gain,
@@ -1074,13 +1110,14 @@ impl<'s> Executor<'s> {
                         });
                     }
                 }
+                let run = &self.task_runs[base + ci];
                 self.active_task_controls.push(ActiveTaskControl {
-                    k,
-                    task,
-                    ci,
+                    run: base + ci,
                     control: *c,
-                    next_update_s: run.next_update_s[ci],
-                    value: run.values[ci],
+                    limits: task.limits[ci],
+                    update_s: task.update_s[ci],
+                    next_update_s: run.next_update_s,
+                    value: run.value,
                     feeds: (from, self.active_feeds.len()),
                 });
             }
@@ -1165,19 +1202,21 @@ impl<'s> Executor<'s> {
             };
             for d in 0..self.due_observers.len() {
                 let i = self.due_observers[d];
-                let ActiveObserver { k, j, observer, .. } = self.active_observers[i];
+                let ActiveObserver { run, observer, .. } = self.active_observers[i];
                 let x = o[observer.variable as usize];
                 let goal = match observer.goal {
                     Goal::Constant(g) => Some(g),
                     Goal::History(h) => self.history_value(h, t),
                 };
-                let run = &mut self.procs[k].observers[j];
+                let run = &mut self.observer_runs[run];
+                // (due: listed so)
                 if let Some(goal) = goal {
-                    observer.observe(run, t, x, goal, self.half_step_s);
+                    observer.observe_due(run, t, x, goal);
                 }
-                let observed_next_s = run.next_observation_s();
-                self.active_observers[i].next_s = observed_next_s;
-                self.active_observers[i].error = run.error;
+                let (observed_next_s, error) = (run.next_observation_s(), run.error);
+                let a = &mut self.active_observers[i];
+                a.next_s = observed_next_s;
+                a.error = error;
                 next_s = earliest(next_s, observed_next_s);
             }
         }
@@ -1219,12 +1258,12 @@ impl<'s> Executor<'s> {
             Kind::Freeze(FreezeTarget::Control(c)) => run.values = vec![c.get(previous)],
             Kind::Freeze(FreezeTarget::State(_)) => run.held_state = Some(*state),
             Kind::Observer(list) => {
-                run.observers = vec![ObserverRun::default(); list.len()];
-                for r in &mut run.observers {
+                let base = self.run_base[k];
+                for r in &mut self.observer_runs[base..base + list.len()] {
                     r.reset(t);
                 }
             }
-            Kind::Task(_) => run.task.synced = false,
+            Kind::Task(_) => run.task_synced = false,
             Kind::YawDamper { .. } => run.washout_lp = state[ix::RATES + 2],
             _ => {}
         }

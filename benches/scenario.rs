@@ -14,11 +14,14 @@
 //! pilot (with its event and process log). The bench checks that the replay records the scenario run's
 //! flight sample for sample.
 //!
-//! Run: `cargo bench --bench scenario`; besides criterion's two timings it prints
-//! `scenario overhead: N %` from 20 interleaved pairs of runs (median of each) and the
-//! same from their minima (`RECON_BENCH_PAIRS`: another number of pairs; on a shared
-//! machine, several processes run in turn with the builds compared give steadier
-//! figures than one).
+//! Run: `cargo bench --bench scenario`; besides criterion's two timings it prints the
+//! overhead by the minima and by the medians of 20 interleaved pairs of single flights
+//! (each flown after one of the other kind, with the other's code in the caches and
+//! branch predictors), and of 20 pairs of blocks of 10 flights of each kind (flown
+//! back to back as criterion flies them, the machine's drift shared by both kinds):
+//! `RECON_BENCH_PAIRS` and `RECON_BENCH_BLOCK` set other numbers. On a shared machine,
+//! several processes run in turn with the builds compared give steadier figures than
+//! one.
 //!
 //! Instruction counts (repeatable on a loaded machine): with `RECON_BENCH_ONLY` set the
 //! bench prepares (case, capture) and then flies one flight only, `scenario`, `bare`
@@ -176,37 +179,48 @@ fn bench(c: &mut Criterion) {
     c.bench_function("s1_bare_dynamics_same_flight", |b| {
         b.iter(|| bare_flight(&case, &commands))
     });
-    let reps: usize = std::env::var("RECON_BENCH_PAIRS")
-        .ok()
-        .and_then(|n| n.parse().ok())
-        .unwrap_or(20);
-    let (mut with, mut bare) = (Vec::new(), Vec::new());
-    for _ in 0..reps {
-        let t0 = Instant::now();
-        let _ = simulate::run(&case);
-        with.push(t0.elapsed().as_secs_f64());
-        let t1 = Instant::now();
-        let _ = bare_flight(&case, &commands);
-        bare.push(t1.elapsed().as_secs_f64());
+    let env_usize = |name: &str, default: usize| -> usize {
+        std::env::var(name)
+            .ok()
+            .and_then(|n| n.parse().ok())
+            .unwrap_or(default)
+    };
+    let reps = env_usize("RECON_BENCH_PAIRS", 20);
+    let block = env_usize("RECON_BENCH_BLOCK", 10).max(1);
+    // single flights in turn (each after a flight of the other kind: caches and branch
+    // predictors hold the other's code), then blocks of flights of each kind in turn
+    // (as criterion times them, back to back, with the machine's drift shared)
+    for (runs, label) in [(1, "interleaved pairs"), (block, "blocks")] {
+        let (mut with, mut bare) = (Vec::new(), Vec::new());
+        for _ in 0..reps {
+            for _ in 0..runs {
+                let t0 = Instant::now();
+                let _ = simulate::run(&case);
+                with.push(t0.elapsed().as_secs_f64());
+            }
+            for _ in 0..runs {
+                let t1 = Instant::now();
+                let _ = bare_flight(&case, &commands);
+                bare.push(t1.elapsed().as_secs_f64());
+            }
+        }
+        let (with_min, bare_min) = (
+            with.iter().copied().fold(f64::INFINITY, f64::min),
+            bare.iter().copied().fold(f64::INFINITY, f64::min),
+        );
+        let (with, bare) = (median(with), median(bare));
+        println!(
+            "{label} ({reps} x {runs} flights of each): minima {:.3} ms with the scenario, {:.3} ms bare: {:.1} %; \
+             medians {:.3} ms, {:.3} ms: {:.1} % ({} steps)",
+            with_min * 1e3,
+            bare_min * 1e3,
+            100.0 * (with_min / bare_min - 1.0),
+            with * 1e3,
+            bare * 1e3,
+            100.0 * (with / bare - 1.0),
+            summary.steps,
+        );
     }
-    let (with_min, bare_min) = (
-        with.iter().copied().fold(f64::INFINITY, f64::min),
-        bare.iter().copied().fold(f64::INFINITY, f64::min),
-    );
-    println!(
-        "minima: {:.3} ms with the scenario, {:.3} ms bare: {:.1} %",
-        with_min * 1e3,
-        bare_min * 1e3,
-        100.0 * (with_min / bare_min - 1.0)
-    );
-    let (with, bare) = (median(with), median(bare));
-    println!(
-        "scenario overhead: {:.1} % ({} steps: {:.2} ms with the scenario, {:.2} ms bare, medians of {reps})",
-        100.0 * (with / bare - 1.0),
-        summary.steps,
-        with * 1e3,
-        bare * 1e3
-    );
 }
 
 criterion_group!(benches, bench);

@@ -420,6 +420,68 @@ observers = [{ task = "T2", variable = "time", goal = "0 s", gain = 0.5, step_s 
     assert!((de - 0.25 * 16.0).abs() < 0.1, "integral mode: {de} deg");
 }
 
+/// An elementary observer whose goal is an H process observes only while that process
+/// is open (seed 001, frame (10): the goal is the process's value): from the first step
+/// the H process is open, then every Δo of its own, while the observers of its process
+/// keep theirs. O2 opens at 0 s with two proportional observers of the time, Δo = 0.1 s:
+/// the first with goal H1 (0 s throughout) and k = 1 deg per s of error, the second
+/// with the constant goal 0 s and k = 2 deg per s; H1 opens 0.25 s after E1. So the
+/// elevator offset is t₁ + 2 t₂, the times of their last observations: t₁ = 0.25 s,
+/// 0.35 s … from 0.25 s, t₂ = 0 s, 0.1 s, 0.2 s … The value recorded at t was
+/// commanded a step (0.01 s) before.
+#[test]
+fn an_observer_with_a_history_goal_observes_from_its_opening_on_its_own_clock() {
+    let body = format!(
+        "{EVENTS}{}",
+        r#"
+[[processes]]
+kind = "task"
+id = "T2"
+from = "E1"
+controls = ["elevator"]
+update_s = [0.01]
+
+[[processes]]
+kind = "time_history"
+id = "H1"
+from = "E1"
+delay_s = 0.25
+variable = "time"
+unit = "s"
+time_s = [0.0, 10.0]
+values = [0.0, 0.0]
+
+[[processes]]
+kind = "observer"
+id = "O2"
+from = "E1"
+observers = [
+  { task = "T2", variable = "time", goal = "H1", gain = 1.0, step_s = 0.1, mode = "proportional" },
+  { task = "T2", variable = "time", goal = "0 s", gain = 2.0, step_s = 0.1, mode = "proportional" },
+]
+"#
+    );
+    let (f, _, _) = simulate::run(&case(&body).unwrap()).unwrap();
+    let e0 = at(&f, Var::Elevator, 0.0).to_degrees();
+    // (t recorded, t₁, t₂ of the command a step before)
+    for (t, t1, t2) in [
+        (0.2, 0.0, 0.1),
+        (0.25, 0.0, 0.2),
+        (0.26, 0.25, 0.2),
+        (0.31, 0.25, 0.3),
+        (0.35, 0.25, 0.3),
+        (0.36, 0.35, 0.3),
+        (0.46, 0.45, 0.4),
+    ] {
+        let de = at(&f, Var::Elevator, t).to_degrees() - e0;
+        let expected = t1 + 2.0 * t2;
+        assert!(
+            (de - expected).abs() < 1e-6,
+            "t = {t} s: {de} deg, expected {expected}"
+        );
+    }
+}
+
 /// The executor's observation after each step keeps its model evaluation, and the next
 /// step reuses it as its first RK4 stage when the actuated controls have not moved:
 /// the flight must be the same to the last bit as with a fresh evaluation.

@@ -74,18 +74,28 @@ pub struct RunLog {
 
 /// An elementary observer of an active observer process, as the executor walks it:
 /// an observer of process `k`, its run state (entry `run` of
-/// [`Executor::observer_runs`]), and its next observation and error (copies of
-/// [`ObserverRun::next_observation_s`] and [`ObserverRun::error`], kept with each
-/// observation).
+/// [`Executor::observer_runs`]), and its error (a copy of [`ObserverRun::error`], kept
+/// with each observation).
 #[derive(Debug, Clone, Copy)]
 struct ActiveObserver<'s> {
     k: usize,
     run: usize,
     observer: &'s ElementaryObserver,
-    /// Its variable, as a set.
-    reads: VarSet,
-    next_s: f64,
     error: f64,
+}
+
+/// Active observers that observe at the same steps: of one process, with the same
+/// observation step and the same next observation (they opened together), each with a
+/// constant goal (one whose goal is an H process observes only while that is open: it
+/// is a group of its own). Their next observation (a copy of their
+/// [`ObserverRun::next_observation_s`], kept with each observation), their variables,
+/// and their entries of `active_observers`: entries `members.0..members.1` of
+/// [`Executor::group_members`].
+#[derive(Debug, Clone, Copy)]
+struct ObservationGroup {
+    next_s: f64,
+    reads: VarSet,
+    members: (usize, usize),
 }
 
 /// A control of an active REL or ABS procedure `k`: its target (within the control's
@@ -199,6 +209,10 @@ pub struct Executor<'s> {
     observer_runs: Vec<ObserverRun>,
     task_runs: Vec<TaskControlRun>,
     run_base: Vec<usize>,
+    /// The active observers in groups that observe together, and the entries of
+    /// `active_observers` of each group, in its order.
+    observation_groups: Vec<ObservationGroup>,
+    group_members: Vec<usize>,
     /// The terms of the active observers in the updates of `active_task_controls`.
     active_feeds: Vec<FeedTerm>,
     /// The earliest next observation of the active observers (−∞: not known, look):
@@ -212,11 +226,11 @@ pub struct Executor<'s> {
     /// began: looked for with their precondition met, or just recognised, or frozen
     /// (ascending; listed anew after an event changes state).
     working_events: Vec<usize>,
-    /// The entries of `active_observers` with an observation due now (room for all
+    /// The entries of `observation_groups` with an observation due now (room for all
     /// of them: no allocation during the run), their variables, and the earliest next
     /// observation of the others; `due_listed`: listed at this step, by
     /// [`Executor::step_reads`], for [`Executor::observe`].
-    due_observers: Vec<usize>,
+    due_groups: Vec<usize>,
     due_reads: VarSet,
     waiting_next_s: f64,
     due_listed: bool,
@@ -367,7 +381,9 @@ impl<'s> Executor<'s> {
             pending_opens: 0,
             live_events: (0..scenario.events.len()).collect(),
             working_events: Vec::with_capacity(scenario.events.len()),
-            due_observers: Vec::with_capacity(n_elementary),
+            observation_groups: Vec::with_capacity(n_elementary),
+            group_members: Vec::with_capacity(n_elementary),
+            due_groups: Vec::with_capacity(n_elementary),
             due_reads: VarSet::EMPTY,
             waiting_next_s: f64::INFINITY,
             due_listed: false,
@@ -407,7 +423,9 @@ impl<'s> Executor<'s> {
             pending_opens: self.pending_opens,
             live_events: self.live_events.clone(),
             working_events: self.working_events.clone(),
-            due_observers: self.due_observers.clone(),
+            observation_groups: Vec::with_capacity(self.observation_groups.capacity()),
+            group_members: Vec::with_capacity(self.group_members.capacity()),
+            due_groups: Vec::with_capacity(self.due_groups.capacity()),
             due_reads: self.due_reads,
             waiting_next_s: self.waiting_next_s,
             due_listed: false,
@@ -1071,13 +1089,12 @@ impl<'s> Executor<'s> {
                         k,
                         run: base + r,
                         observer: eo,
-                        reads: VarSet::of(&[eo.variable]),
-                        next_s: run.next_observation_s(),
                         error: run.error,
                     });
                 }
             }
         }
+        self.list_observation_groups();
         self.active_task_controls.clear();
         self.active_feeds.clear();
         for &k in &self.task_procs {
@@ -1165,21 +1182,60 @@ impl<'s> Executor<'s> {
     #[inline(never)]
     fn list_due_observers(&mut self, due_by: f64) {
         let mut due = VarSet::EMPTY;
-        self.due_observers.clear();
+        self.due_groups.clear();
         let mut next_s = f64::INFINITY;
-        for (i, a) in self.active_observers.iter().enumerate() {
+        for (g, group) in self.observation_groups.iter().enumerate() {
             // what `ObserverRun::waits` says (a NaN time waits for nothing)
-            let waits = due_by < a.next_s;
+            let waits = due_by < group.next_s;
             if waits {
-                next_s = earliest(next_s, a.next_s);
+                next_s = earliest(next_s, group.next_s);
             } else {
-                due = due.union(a.reads);
-                self.due_observers.push(i);
+                due = due.union(group.reads);
+                self.due_groups.push(g);
             }
         }
         self.due_reads = due;
         self.waiting_next_s = next_s;
         self.due_listed = true;
+    }
+
+    /// Groups the active observers that observe at the same steps
+    /// ([`ObservationGroup`]), each group in the order of its process's list (part of
+    /// [`Executor::make_lists`]: no allocation).
+    fn list_observation_groups(&mut self) {
+        self.observation_groups.clear();
+        self.group_members.clear();
+        let n = self.active_observers.len();
+        let runs = &self.observer_runs;
+        let next_of = |a: &ActiveObserver<'_>| runs[a.run].next_observation_s();
+        let together = |a: &ActiveObserver<'_>, b: &ActiveObserver<'_>| {
+            a.k == b.k
+                && matches!(a.observer.goal, Goal::Constant(_))
+                && matches!(b.observer.goal, Goal::Constant(_))
+                && a.observer.step_s.to_bits() == b.observer.step_s.to_bits()
+                && next_of(a).to_bits() == next_of(b).to_bits()
+        };
+        for i in 0..n {
+            let a = &self.active_observers[i];
+            // (a group starts at its first member)
+            if (0..i).any(|j| together(&self.active_observers[j], a)) {
+                continue;
+            }
+            let from = self.group_members.len();
+            let mut reads = VarSet::EMPTY;
+            for j in i..n {
+                let b = &self.active_observers[j];
+                if j == i || together(a, b) {
+                    self.group_members.push(j);
+                    reads.insert(b.observer.variable);
+                }
+            }
+            self.observation_groups.push(ObservationGroup {
+                next_s: next_of(a),
+                reads,
+                members: (from, self.group_members.len()),
+            });
+        }
     }
 
     /// The active observers with an observation due at `t` observe (the variables of
@@ -1194,30 +1250,38 @@ impl<'s> Executor<'s> {
         }
         // the earliest next observation: of those waiting here, of those due once observed
         let mut next_s = self.waiting_next_s;
-        if !self.due_observers.is_empty() {
+        if !self.due_groups.is_empty() {
             let o = if asked {
                 obs.values()
             } else {
                 obs.values_of(self.due_reads)
             };
-            for d in 0..self.due_observers.len() {
-                let i = self.due_observers[d];
-                let ActiveObserver { run, observer, .. } = self.active_observers[i];
-                let x = o[observer.variable as usize];
-                let goal = match observer.goal {
-                    Goal::Constant(g) => Some(g),
-                    Goal::History(h) => self.history_value(h, t),
-                };
-                let run = &mut self.observer_runs[run];
-                // (due: listed so)
-                if let Some(goal) = goal {
-                    observer.observe_due(run, t, x, goal);
+            for d in 0..self.due_groups.len() {
+                let g = self.due_groups[d];
+                let ObservationGroup {
+                    next_s: mut group_next_s,
+                    members: (from, to),
+                    ..
+                } = self.observation_groups[g];
+                for &i in &self.group_members[from..to] {
+                    let ActiveObserver { run, observer, .. } = self.active_observers[i];
+                    let x = o[observer.variable as usize];
+                    let goal = match observer.goal {
+                        Goal::Constant(g) => Some(g),
+                        Goal::History(h) => self.history_value(h, t),
+                    };
+                    let run = &mut self.observer_runs[run];
+                    // (due: listed so)
+                    if let Some(goal) = goal {
+                        observer.observe_due(run, t, x, goal);
+                    }
+                    let error = run.error;
+                    // (the same for all of the group)
+                    group_next_s = run.next_observation_s();
+                    self.active_observers[i].error = error;
                 }
-                let (observed_next_s, error) = (run.next_observation_s(), run.error);
-                let a = &mut self.active_observers[i];
-                a.next_s = observed_next_s;
-                a.error = error;
-                next_s = earliest(next_s, observed_next_s);
+                self.observation_groups[g].next_s = group_next_s;
+                next_s = earliest(next_s, group_next_s);
             }
         }
         self.next_observation_s = next_s;

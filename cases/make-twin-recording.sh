@@ -11,7 +11,13 @@ set -euo pipefail
 cd "$1"
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
-cargo run --quiet --release -- simulate truth/truth.toml --out "$out"
+status=0
+cargo run --quiet --release -- simulate truth/truth.toml --out "$out" || status=$?
+# a truth flown to its time limit (its stop event not reached: the engine-out climb)
+# is recorded all the same; any other failure stops here
+if [ "$status" -ne 0 ] && ! grep -q '"status": *"time_limit"' "$out/summary.json" 2>/dev/null; then
+    exit "$status"
+fi
 cargo run --quiet --release -- export "$out/flight.csv" \
     --recorder "$2" \
     --sensors truth/sensors.toml --out recording.dat

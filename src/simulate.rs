@@ -6,10 +6,11 @@
 //! kept and the summary says what happened.
 
 use crate::dynamics::model::{
-    Controls, FORCE_OUTPUTS, GEAR_OUTPUTS, Model, Outputs, StateVec, state_from,
+    Controls, FORCE_OUTPUTS, GEAR_OUTPUTS, Model, Outputs, StateVec, ix, state_from,
 };
 use crate::dynamics::trim::{self, Trim, TrimError};
 use crate::dynamics::{Simulation, StateObserver};
+use crate::pilot::LAST_STEP_ACCELERATIONS;
 use crate::scenario::case::{Case, InitialCondition};
 use crate::scenario::executor::{Executor, Observation};
 use crate::vars::Var;
@@ -124,7 +125,10 @@ pub use crate::scenario::executor::{Ending as RunStatus, RunLog};
 /// forces a full one, whose derivative the next step reuses if the pilot moved no
 /// control ([`Simulation::observe_into_and_keep`]).
 /// A full evaluation gives every variable of the forces (they cost little more than
-/// the evaluation itself), so that it is made at most once per step.
+/// the evaluation itself), so that it is made at most once per step. The pilot's
+/// observers perceive the angular accelerations as of the last step's start
+/// ([`Observation::values_perceived`], [`crate::pilot::LAST_STEP_ACCELERATIONS`]):
+/// the step's own first stage, no evaluation.
 struct StepObservation<'a, 'm> {
     observer: StateObserver<'a, 'm>,
     values: &'a mut Outputs,
@@ -173,6 +177,20 @@ impl Observation for StepObservation<'_, '_> {
     }
 
     fn values(&self) -> &Outputs {
+        self.values
+    }
+
+    fn values_perceived(&mut self, vars: VarSet) -> &Outputs {
+        let Some(k) = self.observer.last_step_derivative() else {
+            return self.values_of(vars.union(LAST_STEP_ACCELERATIONS));
+        };
+        let (p_dot, q_dot, r_dot) = (k[ix::RATES], k[ix::RATES + 1], k[ix::RATES + 2]);
+        self.values_of(vars);
+        self.values[Var::PDot as usize] = p_dot;
+        self.values[Var::QDot as usize] = q_dot;
+        self.values[Var::RDot as usize] = r_dot;
+        // (not this point's: computed anew when asked for)
+        *self.computed = self.computed.difference(LAST_STEP_ACCELERATIONS);
         self.values
     }
 }
@@ -844,6 +862,8 @@ pub fn write_outputs(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dynamics::integrator::Integrator;
+    use crate::dynamics::model::N_VARS;
     use rand::{RngExt, SeedableRng};
 
     /// The ranges of the summary are those of every sample converted, bit for bit,
@@ -887,6 +907,70 @@ mod tests {
             assert_eq!(
                 r.last.to_bits(),
                 unit.from_si(flight.rows[499][j]).to_bits()
+            );
+        }
+    }
+
+    /// The observers' angular accelerations are those of the last step's start: the
+    /// model's derivative at the state and time the step started from, with the
+    /// controls that flew it (the reference: that evaluation made here), not this
+    /// point's; before any step, this point's; and an observation asked for after
+    /// them gives this point's again.
+    #[test]
+    fn observers_perceive_the_angular_accelerations_of_the_last_step_start() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/commuter-doublet/case.toml");
+        let case = Case::load(&path).expect("loads");
+        let model = model_of(&case);
+        let (x0, u0, _) = initial_state(&case, &model).expect("trims");
+        let accelerations = |o: &Outputs| {
+            [
+                o[Var::PDot as usize],
+                o[Var::QDot as usize],
+                o[Var::RDot as usize],
+            ]
+        };
+        let perceived = |sim: &mut Simulation<'_>, vars: VarSet| {
+            let (mut values, mut computed) = ([f64::NAN; N_VARS], VarSet::EMPTY);
+            let (_, observer) = sim.state_and_observer();
+            let mut observation = StepObservation {
+                observer,
+                values: &mut values,
+                computed: &mut computed,
+            };
+            let seen = accelerations(observation.values_perceived(vars));
+            let after = accelerations(observation.values_of(LAST_STEP_ACCELERATIONS));
+            (seen, after)
+        };
+        let here = |sim: &Simulation<'_>| accelerations(&sim.observe());
+        for integrator in [Integrator::Ab2, Integrator::Heun, Integrator::Rk4] {
+            let mut sim = Simulation::new(&model, x0, u0, case.dt_s).with_integrator(integrator);
+            // before the first step
+            let (seen, after) = perceived(&mut sim, VarSet::EMPTY);
+            assert_eq!(seen, here(&sim));
+            assert_eq!(after, here(&sim));
+            // a step with the elevator moving: a pitch acceleration that changes over it
+            for _ in 0..5 {
+                sim.step(&u0).expect("steps");
+            }
+            let mut pull = u0;
+            pull.elevator -= 0.05;
+            let (t, x) = (sim.time_s, sim.state);
+            sim.step(&pull).expect("steps");
+            let reference = model.derivatives(t, &x, &sim.controls, None, None);
+            let last_start = [
+                reference[ix::RATES],
+                reference[ix::RATES + 1],
+                reference[ix::RATES + 2],
+            ];
+            let (seen, after) = perceived(&mut sim, VarSet::of(&[Var::Q]));
+            assert_eq!(seen, last_start);
+            assert_eq!(after, here(&sim));
+            // (one step apart, with the elevator moving: not the same)
+            assert!(
+                (seen[1] - after[1]).abs() > 1e-4,
+                "{integrator:?}: q dot {} rad/s2 at the step's start, {} at its end",
+                seen[1],
+                after[1]
             );
         }
     }

@@ -137,7 +137,7 @@ pub struct Simulation<'m> {
     guard_limits: [(f64, f64); GUARDED.len()],
     /// The derivative [`Simulation::observe_and_keep`] evaluated, with what it was evaluated at.
     kept: Option<Kept>,
-    /// The previous step's derivative and where it ended (AB2 only).
+    /// The previous step's derivative and where it ended.
     history: Option<StepHistory>,
     /// Whether AB2 is stable in the air at this step: the free strokes' time
     /// constants are at least [`AB2_MIN_STEPS_PER_TIME_CONSTANT`] steps.
@@ -152,8 +152,9 @@ pub const GEAR_REACH_M: f64 = super::model::GEAR_REACH_M;
 /// this many steps (AB2 is stable on a decay up to one: a margin of two).
 pub const AB2_MIN_STEPS_PER_TIME_CONSTANT: f64 = 2.0;
 
-/// What an AB2 step needs of the step before it: that step's first-stage
-/// derivative, and the state and step count it ended at.
+/// What a step leaves to the next: its first-stage derivative (AB2's second point,
+/// and the angular accelerations the silicon pilot perceives, see
+/// [`StateObserver::last_step_derivative`]), and the state and step count it ended at.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepHistory {
     /// The model derivative at the previous step's start.
@@ -358,7 +359,7 @@ impl<'m> Simulation<'m> {
     }
 
     /// The previous step's derivative and where it ended, for [`Simulation::resume_with`]
-    /// (None before the first step, and with Heun's method or RK4).
+    /// (None before the first step).
     pub fn history(&self) -> Option<StepHistory> {
         self.history
     }
@@ -410,18 +411,10 @@ impl<'m> Simulation<'m> {
                         && h.end_height_m >= GEAR_REACH_M
                         && h.end_state.as_slice() == x.as_slice()
                 });
-                let next = match previous {
+                match previous {
                     Some(h) => x + (k1 * 1.5 - h.derivative * 0.5) * dt,
                     None => heun_step(m, t, x, &k1, u, dt),
-                };
-                let h = self.history.get_or_insert(StepHistory {
-                    derivative: k1,
-                    end_state: next,
-                    end_steps: 0,
-                    end_height_m: f64::NAN,
-                });
-                h.derivative = k1;
-                next
+                }
             }
             Integrator::Rk4 => {
                 let k2 = m.derivatives(t + 0.5 * dt, &(x + k1 * (0.5 * dt)), u, None, None);
@@ -438,12 +431,15 @@ impl<'m> Simulation<'m> {
             .env
             .ground
             .height_m(&Vector3::new(next[0], next[1], next[2]));
-        if let Some(h) = &mut self.history {
-            // where the step ended (with the quaternion normalised), known only now
-            h.end_state = next;
-            h.end_steps = self.steps;
-            h.end_height_m = height_m;
-        }
+        // the step's history, kept by every method (AB2 steps on it, the pilot perceives
+        // its angular accelerations), with where the step ended (the quaternion
+        // normalised)
+        self.history = Some(StepHistory {
+            derivative: k1,
+            end_state: next,
+            end_steps: self.steps,
+            end_height_m: height_m,
+        });
         // time from the step count: no drift from summing dt
         self.time_s = self.start_s + self.steps as f64 * dt;
         // a sum of finite numbers is finite unless it overflows: one test for all
@@ -493,6 +489,7 @@ impl<'m> Simulation<'m> {
     /// The state, and the means to observe it while it is read
     /// ([`StateObserver::observe_into_and_keep`]): two borrows of the simulation, so
     /// that a scenario step reads the state without a copy of it.
+    #[inline]
     pub fn state_and_observer(&mut self) -> (&StateVec, StateObserver<'_, 'm>) {
         let observer = StateObserver {
             model: self.model,
@@ -500,6 +497,8 @@ impl<'m> Simulation<'m> {
             state: &self.state,
             controls: &self.controls,
             kept: &mut self.kept,
+            history: &self.history,
+            steps: self.steps,
         };
         (&self.state, observer)
     }
@@ -548,9 +547,26 @@ pub struct StateObserver<'a, 'm> {
     state: &'a StateVec,
     controls: &'a Controls,
     kept: &'a mut Option<Kept>,
+    /// The simulation's history and step count (the history is of the step that
+    /// reached this point if it ended at this count).
+    history: &'a Option<StepHistory>,
+    steps: u64,
 }
 
 impl StateObserver<'_, '_> {
+    /// The model derivative at the start of the step that reached this point (its
+    /// first stage, with the controls that flew it), if the simulation took that
+    /// step: None before its first step and after a restart without its history
+    /// ([`Simulation::resume_at`]). A state changed after the step (a frozen state
+    /// variable) leaves it as the step evaluated it.
+    #[inline]
+    pub fn last_step_derivative(&self) -> Option<&StateVec> {
+        self.history
+            .as_ref()
+            .filter(|h| h.end_steps == self.steps)
+            .map(|h| &h.derivative)
+    }
+
     /// The simulated time, s.
     pub fn time_s(&self) -> f64 {
         self.time_s

@@ -28,9 +28,24 @@
 //! the control jump. A task may limit each of its controls to a range inside
 //! the aircraft's (e.g. power levers ≥ idle); the integrated part is held in
 //! the same range (no wind-up).
+//!
+//! What an observer watches is of its observation's time (the state the last step
+//! reached, with the controls that flew that step), but for the angular
+//! accelerations ṗ, q̇, ṙ ([`LAST_STEP_ACCELERATIONS`]): those are of the start of
+//! that step (its first-stage derivative,
+//! [`crate::dynamics::integrator::StateObserver::last_step_derivative`]), one
+//! integration step (10 ms at 100 Hz) late, far below a pilot's own perceptual delay
+//! (0.1–0.3 s) and the observers' steps (0.05–0.5 s). The integrator evaluates them
+//! anyway; an acceleration at the observation's time would take a model evaluation
+//! of its own, which the step after it could not reuse once the pilot has moved a
+//! control (S1: 393 evaluations of the model more than its bare replay).
 
 use crate::scenario::schedule::ControlId;
-use crate::vars::Var;
+use crate::vars::{Var, VarSet};
+
+/// The variables an elementary observer perceives as of the start of the step that
+/// reached its observation (see the module's docs): the angular accelerations.
+pub const LAST_STEP_ACCELERATIONS: VarSet = VarSet::of(&[Var::PDot, Var::QDot, Var::RDot]);
 
 /// The goal of an elementary observer.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -11,7 +11,9 @@ use super::schedule::ControlId;
 use crate::dynamics::model::{Controls, Model, Outputs, StateVec, ix};
 use crate::dynamics::wind::{MAX_WIND_GATES, WindGate};
 use crate::dynamics::{Divergence, Simulation};
-use crate::pilot::{Action, ElementaryObserver, Goal, ObserverRun, TaskControlRun};
+use crate::pilot::{
+    Action, ElementaryObserver, Goal, LAST_STEP_ACCELERATIONS, ObserverRun, TaskControlRun,
+};
 use crate::vars::{Var, VarSet};
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -27,6 +29,16 @@ pub trait Observation {
 
     /// The values as they stand: those of the variables asked for so far exact.
     fn values(&self) -> &Outputs;
+
+    /// The values as the pilot's observers perceive them: those of `vars` as
+    /// [`Observation::values_of`] gives them, but for the angular accelerations ṗ, q̇,
+    /// ṙ, which are of the start of the integration step that reached this point
+    /// ([`LAST_STEP_ACCELERATIONS`]; without such a step, of this point). They stand
+    /// in the values until asked for again: [`Observation::values_of`] then gives
+    /// this point's.
+    fn values_perceived(&mut self, vars: VarSet) -> &Outputs {
+        self.values_of(vars.union(LAST_STEP_ACCELERATIONS))
+    }
 }
 
 /// All variables, computed beforehand.
@@ -90,11 +102,14 @@ struct ActiveObserver<'s> {
 /// is a group of its own). Their next observation (a copy of their
 /// [`ObserverRun::next_observation_s`], kept with each observation), their variables,
 /// and their entries of `active_observers`: entries `members.0..members.1` of
-/// [`Executor::group_members`].
+/// [`Executor::group_members`]. `reads` leaves out the accelerations perceived as of
+/// the last step ([`LAST_STEP_ACCELERATIONS`]); `last_step`: whether a member
+/// observes one of those.
 #[derive(Debug, Clone, Copy)]
 struct ObservationGroup {
     next_s: f64,
     reads: VarSet,
+    last_step: bool,
     members: (usize, usize),
 }
 
@@ -229,9 +244,11 @@ pub struct Executor<'s> {
     /// The entries of `observation_groups` with an observation due now (room for all
     /// of them: no allocation during the run), their variables, and the earliest next
     /// observation of the others; `due_listed`: listed at this step, by
-    /// [`Executor::step_reads`], for [`Executor::observe`].
+    /// [`Executor::step_reads`], for [`Executor::observe`]; `due_last_step`: whether a
+    /// due group reads the last step's accelerations.
     due_groups: Vec<usize>,
     due_reads: VarSet,
+    due_last_step: bool,
     waiting_next_s: f64,
     due_listed: bool,
     /// For each task process and each of its controls: the (observer process,
@@ -385,6 +402,7 @@ impl<'s> Executor<'s> {
             group_members: Vec::with_capacity(n_elementary),
             due_groups: Vec::with_capacity(n_elementary),
             due_reads: VarSet::EMPTY,
+            due_last_step: false,
             waiting_next_s: f64::INFINITY,
             due_listed: false,
             feeds,
@@ -427,6 +445,7 @@ impl<'s> Executor<'s> {
             group_members: Vec::with_capacity(self.group_members.capacity()),
             due_groups: Vec::with_capacity(self.due_groups.capacity()),
             due_reads: self.due_reads,
+            due_last_step: self.due_last_step,
             waiting_next_s: self.waiting_next_s,
             due_listed: false,
             feeds: self.feeds.clone(),
@@ -1182,6 +1201,7 @@ impl<'s> Executor<'s> {
     #[inline(never)]
     fn list_due_observers(&mut self, due_by: f64) {
         let mut due = VarSet::EMPTY;
+        let mut last_step = false;
         self.due_groups.clear();
         let mut next_s = f64::INFINITY;
         for (g, group) in self.observation_groups.iter().enumerate() {
@@ -1191,10 +1211,12 @@ impl<'s> Executor<'s> {
                 next_s = earliest(next_s, group.next_s);
             } else {
                 due = due.union(group.reads);
+                last_step |= group.last_step;
                 self.due_groups.push(g);
             }
         }
         self.due_reads = due;
+        self.due_last_step = last_step;
         self.waiting_next_s = next_s;
         self.due_listed = true;
     }
@@ -1232,7 +1254,8 @@ impl<'s> Executor<'s> {
             }
             self.observation_groups.push(ObservationGroup {
                 next_s: next_of(a),
-                reads,
+                reads: reads.difference(LAST_STEP_ACCELERATIONS),
+                last_step: reads.intersects(LAST_STEP_ACCELERATIONS),
                 members: (from, self.group_members.len()),
             });
         }
@@ -1251,7 +1274,9 @@ impl<'s> Executor<'s> {
         // the earliest next observation: of those waiting here, of those due once observed
         let mut next_s = self.waiting_next_s;
         if !self.due_groups.is_empty() {
-            let o = if asked {
+            let o = if self.due_last_step {
+                obs.values_perceived(if asked { VarSet::EMPTY } else { self.due_reads })
+            } else if asked {
                 obs.values()
             } else {
                 obs.values_of(self.due_reads)

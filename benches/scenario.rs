@@ -1,7 +1,7 @@
 //! Cost of the scenario machinery (events, processes, the silicon pilot) on top of
 //! the bare dynamics (the scenario issue's speed target: at most 25 % more per
 //! simulated second), measured on the same flight: S1 (8 events, 15 processes, 5
-//! piloting tasks, 7,555 steps of 100 Hz to its stop event) once through
+//! piloting tasks, 7,554 steps of 100 Hz to its stop event) once through
 //! `simulate::run`, and once as a bare loop (the default integrator, AB2, as S1 flies)
 //! that replays, step by step, the control positions the scenario run commanded
 //! (captured beforehand), so that both
